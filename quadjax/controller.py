@@ -1,0 +1,105 @@
+"""Path-following controller (thesis 3.2, eq 3.2-3.22; ERRATA "Controller").
+
+Position PID with conditional-integration anti-windup (eq 3.3-3.6), velocity term along the path tangent
+(eq 3.7-3.9), second-derivative feedforward (eq 3.10), small-angle thrust/attitude inversion (eq 3.12-3.19),
+attitude PD (eq 3.20-3.22) and mixer inversion (eq 3.2). Controller memory is explicit state.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from quadjax.dynamics import clip_thrust, mixer_matrix, rotation_matrix, wrap_angle
+from quadjax.params import ControllerGains, QuadParams
+
+
+@struct.dataclass
+class ControllerState:
+    """Controller memory: accumulated position error (eq 3.4), previous error (eq 3.5), previous a_des."""
+
+    integral: jax.Array  # (3,)
+    prev_error: jax.Array  # (3,)
+    prev_a_des: jax.Array  # (3,)
+
+
+def init_controller(position_error: jax.Array | None = None) -> ControllerState:
+    """Fresh controller memory. Passing the initial position error makes the first derivative term zero."""
+    zero = jnp.zeros(3, jnp.float32)
+    prev = zero if position_error is None else jnp.asarray(position_error, jnp.float32)
+    return ControllerState(integral=zero, prev_error=prev, prev_a_des=zero)
+
+
+def _cap_norm(v: jax.Array, limit) -> jax.Array:
+    norm = jnp.linalg.norm(v)
+    return jnp.where(norm > limit, v * (limit / jnp.maximum(norm, 1e-12)), v)
+
+
+def desired_acceleration(
+    state: jax.Array,
+    path_point: jax.Array,
+    path_d1: jax.Array,
+    path_d2: jax.Array,
+    memory: ControllerState,
+    gains: ControllerGains,
+    dt,
+) -> tuple[jax.Array, ControllerState]:
+    """a_des = a_pos + a_vel + d2P/du2 (eq 3.3-3.10) and the updated controller memory."""
+    pos = state[0:3]
+    e_p = path_point - pos  # eq 3.3
+    gate = (jnp.abs(memory.prev_a_des) < gains.anti_windup_mps2).astype(e_p.dtype)
+    integral = memory.integral + e_p * gate * dt  # eq 3.4 with conditional integration
+    e_p_dot = (e_p - memory.prev_error) / dt  # eq 3.5
+    a_pos = jnp.asarray(gains.kp_pos) * e_p + jnp.asarray(gains.ki_pos) * integral
+    a_pos = _cap_norm(a_pos + jnp.asarray(gains.kd_pos) * e_p_dot, gains.a_pos_max)  # eq 3.6
+    tangent = path_d1 / jnp.maximum(jnp.linalg.norm(path_d1), 1e-9)
+    vel_world = rotation_matrix(state[3:6]) @ state[6:9]
+    e_v = gains.speed_des_mps * tangent - vel_world  # eq 3.7-3.8
+    a_vel = _cap_norm(jnp.asarray(gains.kv) * e_v, gains.a_vel_max)  # eq 3.9
+    a_des = a_pos + a_vel + path_d2  # eq 3.10
+    return a_des, ControllerState(integral=integral, prev_error=e_p, prev_a_des=a_des)
+
+
+def thrust_from_acceleration(
+    state: jax.Array, a_des: jax.Array, psi_des: jax.Array, gains: ControllerGains, quad: QuadParams
+) -> jax.Array:
+    """Rotor thrusts realising a_des with heading psi_des (eq 3.12, 3.18-3.22, 3.2), clipped per rotor."""
+    m, g = quad.mass_kg, quad.gravity_mps2
+    du, dv, dw = quad.linear_drag
+    u, v, w = state[6], state[7], state[8]
+    f_z = m * (a_des[2] + g) + dw * w  # eq 3.12
+    den_x = a_des[2] + g + (dw * w - du * u) / m
+    den_y = a_des[2] + g + (dw * w - dv * v) / m
+    ax = a_des[0] / den_x
+    ay = a_des[1] / den_y
+    s, c = jnp.sin(psi_des), jnp.cos(psi_des)
+    phi_des = ax * s - ay * c  # eq 3.18
+    theta_des = ax * c + ay * s  # eq 3.19
+    euler_des = jnp.stack([phi_des, theta_des, psi_des])
+    # eq 3.20; wrapped to [-pi, pi) so that the heading turns the short way (as the original does)
+    e_att = wrap_angle(euler_des - state[3:6])
+    e_rate = -state[9:12]  # eq 3.21
+    tau = jnp.asarray(gains.kp_att) * e_att + jnp.asarray(gains.kd_att) * e_rate  # eq 3.22
+    wrench = jnp.concatenate([f_z[None], tau])
+    thrust = jnp.linalg.solve(mixer_matrix(quad), wrench)  # eq 3.2
+    return clip_thrust(thrust, quad)
+
+
+def control(
+    state: jax.Array,
+    path_point: jax.Array,
+    path_d1: jax.Array,
+    path_d2: jax.Array,
+    memory: ControllerState,
+    gains: ControllerGains,
+    quad: QuadParams,
+) -> tuple[jax.Array, ControllerState]:
+    """One controller step: rotor thrusts (4,) and the updated memory.
+
+    ``path_point``, ``path_d1``, ``path_d2`` are the closest point on the followed path and the path's first
+    and second derivative with respect to arc length there. psi_des is the path azimuth (eq 3.13).
+    """
+    a_des, memory = desired_acceleration(state, path_point, path_d1, path_d2, memory, gains, quad.dt_s)
+    psi_des = jnp.arctan2(path_d1[1], path_d1[0])
+    return thrust_from_acceleration(state, a_des, psi_des, gains, quad), memory

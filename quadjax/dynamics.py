@@ -1,0 +1,152 @@
+"""Quadcopter rigid-body model and RK4 integrator (thesis 2.1, eq 2.2-2.16; ERRATA "Dynamics").
+
+State layout (ERRATA): ``[x, y, z, phi, theta, psi, u, v, w, p, q, r]`` -- world position (z up), ZYX Euler
+angles, body-frame linear velocity and body-frame angular rate.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from quadjax.params import QuadParams
+
+STATE_DIM = 12
+# A state is declared diverged beyond these magnitudes (or when non-finite).
+MAX_PITCH_RAD = jnp.deg2rad(89.0)
+MAX_POSITION_M = 1.0e5
+MAX_SPEED_MPS = 1.0e3
+MAX_RATE_RADPS = 1.0e3
+
+
+def rotation_matrix(euler: jax.Array) -> jax.Array:
+    """Body-to-world rotation R(Theta) = R_z(psi) R_y(theta) R_x(phi) (eq 2.2)."""
+    phi, theta, psi = euler[0], euler[1], euler[2]
+    cf, sf = jnp.cos(phi), jnp.sin(phi)
+    ct, st = jnp.cos(theta), jnp.sin(theta)
+    cp, sp = jnp.cos(psi), jnp.sin(psi)
+    return jnp.array(
+        [
+            [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
+            [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
+            [-st, sf * ct, cf * ct],
+        ]
+    )
+
+
+def euler_rate_matrix(euler: jax.Array) -> jax.Array:
+    """T(Theta) mapping body rates to Euler-angle rates (eq 2.6). Singular at theta = +-90 deg.
+
+    cos(theta) is kept away from zero (|cos| >= 1e-6) so that the matrix stays finite; states that get near
+    the singularity are flagged by `is_diverged` and ended by the caller.
+    """
+    phi, theta = euler[0], euler[1]
+    cf, sf = jnp.cos(phi), jnp.sin(phi)
+    ct = jnp.cos(theta)
+    ct = jnp.where(jnp.abs(ct) < 1e-6, jnp.where(ct < 0, -1e-6, 1e-6), ct)
+    st = jnp.sin(theta)
+    tt = st / ct
+    return jnp.array(
+        [
+            [1.0, sf * tt, cf * tt],
+            [0.0, cf, -sf],
+            [0.0, sf / ct, cf / ct],
+        ]
+    )
+
+
+def mixer_matrix(quad: QuadParams) -> jax.Array:
+    """Last four rows of the input matrix B (eq 2.15): [f_z, tau_phi, tau_theta, tau_psi] = B4 F."""
+    l, rho = quad.arm_length_m, quad.inflow_ratio
+    return jnp.array(
+        [
+            [1.0, 1.0, 1.0, 1.0],
+            [0.0, -l, 0.0, l],
+            [-l, 0.0, l, 0.0],
+            [-rho, rho, -rho, rho],
+        ]
+    )
+
+
+def clip_thrust(thrust: jax.Array, quad: QuadParams) -> jax.Array:
+    """Per-rotor thrust saturation to [F_min, F_max] (Table 3.1)."""
+    return jnp.clip(thrust, quad.thrust_min_n, quad.thrust_max_n)
+
+
+def derivative(state: jax.Array, thrust: jax.Array, quad: QuadParams) -> jax.Array:
+    """Time derivative of the 12-state (eq 2.8 kinematics, eq 2.10 kinetics).
+
+    eta_dot = J(eta) nu (eq 2.8-2.9); M nu_dot = B u - C(nu) - d(nu) - g(eta) (eq 2.10-2.15), with the
+    rotational drag d_p p|p| of ERRATA. Thrust is clipped per rotor before it is applied.
+    """
+    euler = state[3:6]
+    vel = state[6:9]
+    rates = state[9:12]
+    force = mixer_matrix(quad) @ clip_thrust(thrust, quad)  # [f_z, tau_phi, tau_theta, tau_psi]
+
+    m, g = quad.mass_kg, quad.gravity_mps2
+    ix, iy, iz = quad.inertia_kgm2
+    du, dv, dw = quad.linear_drag
+    dp, dq, dr = quad.rotational_drag
+    phi, theta = euler[0], euler[1]
+    p, q, r = rates[0], rates[1], rates[2]
+
+    pos_dot = rotation_matrix(euler) @ vel
+    euler_dot = euler_rate_matrix(euler) @ rates
+
+    # g(eta), eq 2.14 (moved to the left-hand side of eq 2.10)
+    grav = jnp.stack(
+        [-m * g * jnp.sin(theta), m * g * jnp.cos(theta) * jnp.sin(phi), m * g * jnp.cos(theta) * jnp.cos(phi)]
+    )
+    lin_drag = jnp.stack([du * vel[0], dv * vel[1], dw * vel[2]])
+    thrust_body = jnp.stack([0.0 * force[0], 0.0 * force[0], force[0]])
+    vel_dot = (thrust_body - grav - lin_drag) / m
+
+    coriolis = jnp.stack([(iz - iy) * q * r, (ix - iz) * p * r, 0.0 * r])  # eq 2.12
+    rot_drag = jnp.stack([dp * p * jnp.abs(p), dq * q * jnp.abs(q), dr * r * jnp.abs(r)])  # eq 2.13 (ERRATA)
+    inertia = jnp.stack([ix, iy, iz])
+    rates_dot = (force[1:] - coriolis - rot_drag) / inertia
+
+    return jnp.concatenate([pos_dot, euler_dot, vel_dot, rates_dot])
+
+
+def wrap_angle(angle: jax.Array) -> jax.Array:
+    """Wrap to [-pi, pi)."""
+    return jnp.mod(angle + jnp.pi, 2.0 * jnp.pi) - jnp.pi
+
+
+def rk4_step(state: jax.Array, thrust: jax.Array, quad: QuadParams, dt: float | jax.Array) -> jax.Array:
+    """One classical 4th-order Runge-Kutta step with zero-order-hold thrust; Euler angles wrapped (ERRATA)."""
+    k1 = derivative(state, thrust, quad)
+    k2 = derivative(state + 0.5 * dt * k1, thrust, quad)
+    k3 = derivative(state + 0.5 * dt * k2, thrust, quad)
+    k4 = derivative(state + dt * k3, thrust, quad)
+    new = state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return new.at[3:6].set(wrap_angle(new[3:6]))
+
+
+def is_diverged(state: jax.Array) -> jax.Array:
+    """True when the state is non-finite, near the Euler singularity (|theta| > 89 deg) or absurdly large."""
+    finite = jnp.all(jnp.isfinite(state))
+    bounded = (
+        (jnp.abs(state[4]) < MAX_PITCH_RAD)
+        & (jnp.max(jnp.abs(state[0:3])) < MAX_POSITION_M)
+        & (jnp.max(jnp.abs(state[6:9])) < MAX_SPEED_MPS)
+        & (jnp.max(jnp.abs(state[9:12])) < MAX_RATE_RADPS)
+    )
+    return ~(finite & bounded)
+
+
+def safe_step(
+    state: jax.Array, thrust: jax.Array, quad: QuadParams, dt: float | jax.Array
+) -> tuple[jax.Array, jax.Array]:
+    """RK4 step that never emits NaN: returns ``(new_state, diverged)``.
+
+    If the integrated state diverges, the previous (finite) state is returned and ``diverged`` is True; the
+    caller must end the episode as a failure.
+    """
+    thrust = jnp.where(jnp.isfinite(thrust), thrust, 0.0)
+    new = rk4_step(state, thrust, quad, dt)
+    diverged = is_diverged(new) | is_diverged(state)
+    safe_prev = jnp.where(jnp.isfinite(state), state, 0.0)
+    return jnp.where(diverged, safe_prev, new), diverged

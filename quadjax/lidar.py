@@ -1,0 +1,79 @@
+"""Simulated 360-degree LiDAR (thesis 3.3.2, eq 3.30; ERRATA "Action, observation").
+
+15 x 15 body-frame rays: rows are elevations linspace(-90, 90, 15) deg, columns azimuths -180 + 24 k deg
+(k = 0..14, no duplicated +-180 deg column, so circular padding wraps correctly). Each ray is intersected
+*exactly* with every sphere of a padded, masked obstacle array; the measurement is converted to
+closeness c = clip(1 - d / d_max, 0, 1), and 0 where nothing is hit within range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import jax
+import jax.numpy as jnp
+
+from quadjax.dynamics import rotation_matrix
+
+NUM_ELEVATION = 15
+NUM_AZIMUTH = 15
+RANGE_M = 25.0
+
+
+def ray_angles_deg() -> tuple[np.ndarray, np.ndarray]:
+    """(elevations, azimuths) in degrees: linspace(-90, 90, 15) and -180 + 24 k."""
+    elevation = np.linspace(-90.0, 90.0, NUM_ELEVATION)
+    azimuth = -180.0 + (360.0 / NUM_AZIMUTH) * np.arange(NUM_AZIMUTH)
+    return elevation, azimuth
+
+
+def ray_directions_body() -> np.ndarray:
+    """Unit ray directions in the body frame, shape (15, 15, 3) = (elevation, azimuth, xyz).
+
+    Azimuth 0 is the body x axis (the heading the controller aligns with the path), elevation +90 is body z.
+    """
+    el, az = np.deg2rad(ray_angles_deg()[0]), np.deg2rad(ray_angles_deg()[1])
+    el, az = np.meshgrid(el, az, indexing="ij")
+    return np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1).astype(np.float32)
+
+
+def ray_distances(
+    position: jax.Array,
+    euler: jax.Array,
+    centers: jax.Array,
+    radii: jax.Array,
+    mask: jax.Array,
+    range_m: float = RANGE_M,
+) -> jax.Array:
+    """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit.
+
+    Rays start at the quadcopter's centre; a ray starting inside a sphere measures 0.
+    """
+    dirs = jnp.asarray(ray_directions_body()).reshape(-1, 3)  # (R, 3)
+    rot = rotation_matrix(euler)
+    rel = (centers - position) @ rot  # (K, 3): R^T (c - p) in the body frame
+    b = dirs @ rel.T  # (R, K) projection of the centre on the ray
+    c2 = jnp.sum(rel * rel, axis=-1) - radii**2  # (K,) |oc|^2 - r^2 (<= 0: inside)
+    disc = b * b - c2[None, :]
+    sq = jnp.sqrt(jnp.maximum(disc, 0.0))
+    t_near = b - sq
+    inside = c2[None, :] <= 0.0
+    hit = (disc >= 0.0) & (t_near >= 0.0) & mask[None, :]
+    t = jnp.where(inside & mask[None, :], 0.0, jnp.where(hit, t_near, jnp.inf))
+    return jnp.min(t, axis=-1, initial=jnp.inf).reshape(NUM_ELEVATION, NUM_AZIMUTH)
+
+
+def closeness(distance: jax.Array, range_m: float = RANGE_M) -> jax.Array:
+    """c(d) = clip(1 - d / d_max, 0, 1) (eq 3.30); 0 for no hit (d = inf)."""
+    return jnp.where(jnp.isfinite(distance), jnp.clip(1.0 - distance / range_m, 0.0, 1.0), 0.0)
+
+
+def scan(
+    position: jax.Array,
+    euler: jax.Array,
+    centers: jax.Array,
+    radii: jax.Array,
+    mask: jax.Array,
+    range_m: float = RANGE_M,
+) -> jax.Array:
+    """LiDAR closeness image (15, 15) in [0, 1] for spheres ``centers (K, 3)``, ``radii (K,)``, ``mask (K,)``."""
+    return closeness(ray_distances(position, euler, centers, radii, mask, range_m), range_m)

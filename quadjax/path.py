@@ -1,0 +1,230 @@
+"""QPMI path: quadratic polynomial interpolation with membership blending (thesis 2.3, eq 2.20-2.28).
+
+A path is built from a fixed-capacity, padded array of waypoints (``(W, 3)``, the first ``num_waypoints``
+rows valid) so that one compiled program serves paths of 3, 7 or 26 waypoints. The path parameter u is the
+cumulative chord length between waypoints (ERRATA "Path").
+
+Each interior waypoint j owns a quadratic q_j through waypoints j-1, j, j+1 (eq 2.22-2.23). We store it in
+*local* form ``q_j(s) = a_j s^2 + b_j s + w_j`` with ``s = u - u_j``, which is well conditioned in float32
+even on the 1.4 km helix (the global form of eq 2.22 loses centimetres to u^2 ~ 1e6). Between waypoints the
+two neighbouring quadratics are blended with the linear membership functions (eq 2.25-2.26); derivatives are
+obtained, as in the thesis and the original, by inserting eq 2.27/2.28 into eq 2.25 (the membership
+functions are not differentiated), which makes first and second derivative continuous at every waypoint.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+
+@struct.dataclass
+class Path:
+    """A QPMI path over padded waypoints. All fields are arrays (vmappable)."""
+
+    waypoints: jax.Array  # (W, 3); rows >= num_waypoints repeat the last waypoint
+    u_waypoints: jax.Array  # (W,) cumulative chord length; padded rows = length
+    quad_a: jax.Array  # (W, 3) local quadratic coefficient a_j (valid for interior j)
+    quad_b: jax.Array  # (W, 3) local quadratic coefficient b_j
+    num_waypoints: jax.Array  # () int32
+    length: jax.Array  # () total length [m]
+
+    @property
+    def capacity(self) -> int:
+        return self.waypoints.shape[-2]
+
+
+def pad_waypoints(waypoints: jax.Array, capacity: int) -> tuple[jax.Array, jax.Array]:
+    """Pad ``(n, 3)`` waypoints to ``(capacity, 3)`` by repeating the last one; returns (padded, n)."""
+    waypoints = jnp.asarray(waypoints, jnp.float32)
+    n = waypoints.shape[0]
+    if n < 3:
+        raise ValueError(f"a QPMI path needs at least 3 waypoints, got {n}")
+    if n > capacity:
+        raise ValueError(f"{n} waypoints exceed the path capacity of {capacity}")
+    pad = jnp.repeat(waypoints[-1:], capacity - n, axis=0)
+    return jnp.concatenate([waypoints, pad], axis=0), jnp.asarray(n, jnp.int32)
+
+
+def make_path(waypoints: jax.Array, num_waypoints: jax.Array | int) -> Path:
+    """Build the QPMI path through the first ``num_waypoints`` rows of padded ``waypoints`` (eq 2.23).
+
+    Jittable and vmappable; ``num_waypoints`` may be traced.
+    """
+    waypoints = jnp.asarray(waypoints, jnp.float32)
+    capacity = waypoints.shape[0]
+    n = jnp.asarray(num_waypoints, jnp.int32)
+    idx = jnp.arange(capacity)
+    valid = idx < n
+    last = waypoints[n - 1]
+    wp = jnp.where(valid[:, None], waypoints, last)
+    chords = jnp.linalg.norm(jnp.diff(wp, axis=0), axis=-1)
+    u = jnp.concatenate([jnp.zeros((1,), wp.dtype), jnp.cumsum(chords)])
+
+    # Local quadratic through (u_{j-1}, w_{j-1}), (u_j, w_j), (u_{j+1}, w_{j+1}) in s = u - u_j.
+    jm = jnp.clip(idx - 1, 0, capacity - 1)
+    jp = jnp.clip(idx + 1, 0, capacity - 1)
+    h0 = (u - u[jm])[:, None]
+    h1 = (u[jp] - u)[:, None]
+    safe_h0 = jnp.where(h0 > 0, h0, 1.0)
+    safe_h1 = jnp.where(h1 > 0, h1, 1.0)
+    d0 = (wp[jm] - wp) / safe_h0
+    d1 = (wp[jp] - wp) / safe_h1
+    a = (d0 + d1) / jnp.where(h0 + h1 > 0, h0 + h1, 1.0)
+    b = d1 - a * h1
+    interior = ((idx >= 1) & (idx <= n - 2))[:, None]
+    a = jnp.where(interior, a, 0.0)
+    b = jnp.where(interior, b, 0.0)
+    return Path(waypoints=wp, u_waypoints=u, quad_a=a, quad_b=b, num_waypoints=n, length=u[-1])
+
+
+def path_from_waypoints(waypoints, capacity: int = 32) -> Path:
+    """Convenience: unpadded ``(n, 3)`` waypoints -> `Path` with the given capacity."""
+    padded, n = pad_waypoints(waypoints, capacity)
+    return make_path(padded, n)
+
+
+def _segment(path: Path, u: jax.Array):
+    n = path.num_waypoints
+    k = jnp.clip(jnp.sum(path.u_waypoints <= u) - 1, 0, n - 2)
+    left = jnp.clip(k, 1, n - 2)
+    right = jnp.clip(k + 1, 1, n - 2)
+    span = path.u_waypoints[k + 1] - path.u_waypoints[k]
+    mu_r = jnp.clip((u - path.u_waypoints[k]) / jnp.where(span > 0, span, 1.0), 0.0, 1.0)
+    return left, right, mu_r
+
+
+def _quadratic(path: Path, j: jax.Array, u: jax.Array):
+    s = u - path.u_waypoints[j]
+    a, b, w = path.quad_a[j], path.quad_b[j], path.waypoints[j]
+    return (a * s + b) * s + w, 2.0 * a * s + b, 2.0 * a
+
+
+def evaluate(path: Path, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """Position P(u), first derivative dP/du and second derivative d2P/du2 (eq 2.25, 2.27, 2.28).
+
+    Outside [0, length] the first/last quadratic is extrapolated.
+    """
+    u = jnp.asarray(u, jnp.float32)
+    left, right, mu_r = _segment(path, u)
+    pl, dl, ddl = _quadratic(path, left, u)
+    pr, dr, ddr = _quadratic(path, right, u)
+    mu_f = 1.0 - mu_r
+    return mu_f * pl + mu_r * pr, mu_f * dl + mu_r * dr, mu_f * ddl + mu_r * ddr
+
+
+def frame_from_derivatives(d1: jax.Array, d2: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """Unit tangent, normal and binormal from dP/du, d2P/du2 (thesis 3.3.1; ERRATA re-orthogonalisation).
+
+    b = t x n / |t x n|, n = -t x b / |t x b|. On a straight stretch (d2 ~ 0 or parallel to t) the normal is
+    taken as the horizontal direction left of the tangent (or world y if the tangent is vertical), so the
+    frame is always orthonormal and finite.
+    """
+    eps = 1e-9
+    t = d1 / jnp.maximum(jnp.linalg.norm(d1), eps)
+    n_raw = d2 / jnp.maximum(jnp.linalg.norm(d2), eps)
+    tn = jnp.cross(t, n_raw)
+    degenerate = jnp.linalg.norm(tn) < 1e-6
+    # fallback normal: horizontal, perpendicular to t
+    horiz = jnp.array([-t[1], t[0], 0.0])
+    horiz = jnp.where(jnp.linalg.norm(horiz) < 1e-6, jnp.array([0.0, 1.0, 0.0]), horiz)
+    n_raw = jnp.where(degenerate, horiz / jnp.maximum(jnp.linalg.norm(horiz), eps), n_raw)
+    tn = jnp.cross(t, n_raw)
+    b = tn / jnp.maximum(jnp.linalg.norm(tn), eps)
+    tb = jnp.cross(t, b)
+    n = -tb / jnp.maximum(jnp.linalg.norm(tb), eps)
+    return t, n, b
+
+
+def frame(path: Path, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+    """(P(u), t, n, b) at u."""
+    pos, d1, d2 = evaluate(path, u)
+    t, n, b = frame_from_derivatives(d1, d2)
+    return pos, t, n, b
+
+
+def azimuth(d1: jax.Array) -> jax.Array:
+    """Path azimuth chi_p = atan2(t_y, t_x) (eq 3.13)."""
+    return jnp.arctan2(d1[1], d1[0])
+
+
+# --------------------------------------------------------------------------------------------------------
+# Closest point
+# --------------------------------------------------------------------------------------------------------
+def _newton(eval_fn, position: jax.Array, u: jax.Array, lo, hi, iterations: int) -> jax.Array:
+    """Safeguarded Newton steps on f(u) = |P(u) - x|^2 / 2, clipped to [lo, hi]."""
+
+    def body(_, u):
+        pos, d1, d2 = eval_fn(u)
+        r = pos - position
+        g = jnp.dot(r, d1)
+        h = jnp.dot(d1, d1) + jnp.dot(r, d2)
+        # Fall back to a Gauss-Newton step where the Hessian is not positive.
+        h = jnp.where(h > 1e-6, h, jnp.maximum(jnp.dot(d1, d1), 1e-6))
+        step = jnp.clip(g / h, -2.0, 2.0)
+        return jnp.clip(u - step, lo, hi)
+
+    return jax.lax.fori_loop(0, iterations, body, u, unroll=True)
+
+
+def closest_u_global(path: Path, position: jax.Array, samples: int = 256, iterations: int = 3) -> jax.Array:
+    """Global closest point: dense sampling over the whole path, then Newton refinement.
+
+    Used at reset (no previous estimate). Cost O(samples).
+    """
+    us = jnp.linspace(0.0, 1.0, samples) * path.length
+    pts = jax.vmap(lambda s: evaluate(path, s)[0])(us)
+    d2 = jnp.sum((pts - position) ** 2, axis=-1)
+    u0 = us[jnp.argmin(d2)]
+    return _newton(lambda s: evaluate(path, s), position, u0, 0.0, path.length, iterations)
+
+
+def closest_u_local(
+    eval_fn,
+    position: jax.Array,
+    u_prev: jax.Array,
+    lo,
+    hi,
+    back_m: float = 1.0,
+    ahead_m: float = 3.0,
+    samples: int = 5,
+    iterations: int = 2,
+) -> jax.Array:
+    """Warm-started closest point on any path given by ``eval_fn(u) -> (P, dP, d2P)``.
+
+    Samples a short window ``[u_prev - back_m, u_prev + ahead_m]``, picks the nearest sample and refines it
+    with safeguarded Newton steps. The search never leaves the window around the previous estimate, so it
+    cannot jump to a far branch of the path (e.g. the other turn of a helix), and it costs a handful of path
+    evaluations instead of the bounded scalar minimiser of the original.
+    """
+    offsets = jnp.linspace(-back_m, ahead_m, samples)
+    us = jnp.clip(u_prev + offsets, lo, hi)
+    pts = jax.vmap(lambda s: eval_fn(s)[0])(us)
+    d2 = jnp.sum((pts - position) ** 2, axis=-1)
+    u0 = us[jnp.argmin(d2)]
+    wlo = jnp.maximum(lo, u_prev - back_m)
+    whi = jnp.minimum(hi, u_prev + ahead_m)
+    return _newton(eval_fn, position, u0, wlo, whi, iterations)
+
+
+def closest_u(path: Path, position: jax.Array, u_prev: jax.Array, **kwargs) -> jax.Array:
+    """Warm-started closest point on `path` (see `closest_u_local`)."""
+    return closest_u_local(lambda s: evaluate(path, s), position, u_prev, 0.0, path.length, **kwargs)
+
+
+def random_waypoints(
+    key: jax.Array,
+    num_waypoints: int = 7,
+    segment_m: float = 50.0,
+    max_azimuth_rad: float = jnp.pi / 4,
+    max_elevation_rad: float = jnp.pi / 4,
+) -> jax.Array:
+    """Random waypoints (eq 3.1, ERRATA "Path"): start at the origin; chi_0 ~ U(-pi, pi) drawn once, each
+    segment's azimuth chi_0 + U(-pi/4, pi/4) and elevation U(-pi/4, pi/4) (not cumulative)."""
+    k0, k1, k2 = jax.random.split(key, 3)
+    chi0 = jax.random.uniform(k0, (), minval=-jnp.pi, maxval=jnp.pi)
+    chi = chi0 + jax.random.uniform(k1, (num_waypoints - 1,), minval=-max_azimuth_rad, maxval=max_azimuth_rad)
+    nu = jax.random.uniform(k2, (num_waypoints - 1,), minval=-max_elevation_rad, maxval=max_elevation_rad)
+    steps = segment_m * jnp.stack([jnp.cos(chi) * jnp.cos(nu), jnp.sin(chi) * jnp.cos(nu), jnp.sin(nu)], -1)
+    return jnp.concatenate([jnp.zeros((1, 3)), jnp.cumsum(steps, axis=0)], axis=0)
