@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from quadjax.dynamics import clip_thrust, mixer_matrix, rotation_matrix, wrap_angle
+from quadjax.dynamics import clip_thrust, rotation_matrix, wrap_angle
 from quadjax.params import ControllerGains, QuadParams
 
 
@@ -81,9 +81,21 @@ def thrust_from_acceleration(
     e_att = wrap_angle(euler_des - state[3:6])
     e_rate = -state[9:12]  # eq 3.21
     tau = jnp.asarray(gains.kp_att) * e_att + jnp.asarray(gains.kd_att) * e_rate  # eq 3.22
-    wrench = jnp.concatenate([f_z[None], tau])
-    thrust = jnp.linalg.solve(mixer_matrix(quad), wrench)  # eq 3.2
-    return clip_thrust(thrust, quad)
+    return clip_thrust(invert_mixer(f_z, tau, quad), quad)
+
+
+def invert_mixer(f_z: jax.Array, tau: jax.Array, quad: QuadParams) -> jax.Array:
+    """Rotor forces from [f_z, tau_phi, tau_theta, tau_psi] by inverting the last four rows of B (eq 3.2).
+
+    Closed form of ``solve(mixer_matrix(quad), wrench)``: with A = F1 + F3 and S = F2 + F4,
+    f_z = A + S, tau_psi / rho = S - A, tau_theta / l = F3 - F1, tau_phi / l = F4 - F2.
+    """
+    l, rho = quad.arm_length_m, quad.inflow_ratio
+    a = 0.5 * (f_z - tau[2] / rho)
+    s = 0.5 * (f_z + tau[2] / rho)
+    return jnp.stack(
+        [0.5 * (a - tau[1] / l), 0.5 * (s - tau[0] / l), 0.5 * (a + tau[1] / l), 0.5 * (s + tau[0] / l)]
+    )
 
 
 def control(

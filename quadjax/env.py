@@ -1,0 +1,408 @@
+"""The RL environment (thesis 3.3-3.5): waypoint action, observation, reward, termination, auto-reset.
+
+Functional, gymnax-1.0-style contract, vmappable over environments::
+
+    env = quadjax.env.make("expert")
+    params = env.default_params
+    obs, state = env.reset(key, params)
+    obs, state, reward, terminated, truncated, info = env.step(key, state, action, params)
+
+One agent step, top to bottom (`step_env`): the action places the next waypoint 5 m ahead (eq 3.26-3.27) and
+defines the alternative path (`quadjax.action`); 10 simulation steps (a `lax.scan`) each project the
+quadcopter on the alternative path, run the controller (eq 3.2-3.22) and one RK4 step (eq 2.2-2.16), then
+project on the original path for the path error, check collision and success, and add the reward (eq 3.31);
+finally the LiDAR is scanned (eq 3.30) and the observation (eq 3.28-3.29) built. The collision-avoidance
+term uses the scan of the observation the action was taken on (as the original, ERRATA).
+
+`step` auto-resets finished environments (the next episode's first observation is returned and the final
+one is in ``info["final_obs"]``). Time-limit cut-off is ``truncated``, never ``terminated``.
+`batch_step` is the same for a batch of environments, but only pays world generation when some
+environment actually finished (`lax.cond` over the batch), which is the fast path for training.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from quadjax import action as qaction
+from quadjax import lidar as qlidar
+from quadjax import path as qpath
+from quadjax import reward as qreward
+from quadjax import scenarios as qscen
+from quadjax.controller import ControllerState, control, init_controller
+from quadjax.dynamics import rotation_matrix, safe_step
+from quadjax.params import ControllerGains, QuadParams, check_range
+
+Obs = dict[str, jax.Array]
+
+
+@struct.dataclass
+class EnvParams:
+    """Everything that parametrises the environment. Scenarios are data (a stacked `ScenarioSpec`)."""
+
+    scenarios: qscen.ScenarioSpec  # stacked, leading axis M (M = 1 for a single scenario)
+    scenario_weights: jax.Array  # (M,) sampling weights of the mixture
+    quad: QuadParams = QuadParams()
+    gains: ControllerGains = ControllerGains()
+    reward: qreward.RewardParams = qreward.RewardParams()
+    lookahead_m: float = 5.0  # Delta (Table 3.4)
+    action_scale_m: float = 10.0  # c_n, c_b = 10 m * a (ERRATA)
+    lidar_range_m: float = 25.0  # d_max (Table 3.4)
+    safety_radius_m: float = 1.0  # collision when |p - c| <= r + 1 m
+    success_radius_m: float = 1.0  # d_accept around the final waypoint
+    end_tolerance_m: float = 0.5  # success when progress is within 0.5 m of the end
+    max_sim_steps: int = 60_000  # t_max
+    sim_substeps: int = struct.field(pytree_node=False, default=10)
+
+    def validate(self) -> EnvParams:
+        o = "EnvParams"
+        self.quad.validate()
+        self.gains.validate()
+        self.reward.validate()
+        check_range(o, "lookahead_m", self.lookahead_m, 0.0, 100.0, low_inclusive=False)
+        check_range(o, "action_scale_m", self.action_scale_m, 0.0, 100.0)
+        check_range(o, "lidar_range_m", self.lidar_range_m, 0.0, 1000.0, low_inclusive=False)
+        check_range(o, "safety_radius_m", self.safety_radius_m, 0.0, 100.0)
+        check_range(o, "success_radius_m", self.success_radius_m, 0.0, 100.0, low_inclusive=False)
+        check_range(o, "end_tolerance_m", self.end_tolerance_m, 0.0, 100.0)
+        check_range(o, "max_sim_steps", self.max_sim_steps, 1, 10**9)
+        check_range(o, "sim_substeps", self.sim_substeps, 1, 1000)
+        w = np.asarray(self.scenario_weights)
+        if w.ndim != 1 or w.size < 1 or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+            raise ValueError(f"EnvParams.scenario_weights = {w.tolist()} must be finite, >= 0, not all zero")
+        return self
+
+
+@struct.dataclass
+class EnvState:
+    world: qscen.World
+    quad: jax.Array  # (12,) [x, y, z, phi, theta, psi, u, v, w, p, q, r]
+    memory: ControllerState
+    offset: qaction.OffsetPath
+    u_path: jax.Array  # closest point on the original path [m]
+    u_follow: jax.Array  # closest point on the alternative path (original-path arc length) [m]
+    lidar: jax.Array  # (15, 15) closeness of the latest scan
+    sim_step: jax.Array  # simulation steps in this episode
+    agent_step: jax.Array  # agent steps in this episode
+    episode_return: jax.Array
+    path_error_sum: jax.Array  # sum over simulation steps of the distance to the original path
+    scenario_index: jax.Array  # which mixture component this episode came from
+
+
+def _where_tree(cond: jax.Array, a, b):
+    return jax.tree.map(lambda x, y: jnp.where(cond, x, y), a, b)
+
+
+class QuadEnv:
+    """Quadcopter path following with LiDAR collision avoidance. Stateless: all state is in `EnvState`."""
+
+    def __init__(self, default_params: EnvParams, scenario_names: tuple[str, ...] = ()):
+        self._default_params = default_params
+        self.scenario_names = scenario_names
+
+    # ----------------------------------------------------------------------------------------------------
+    @property
+    def default_params(self) -> EnvParams:
+        return self._default_params
+
+    @property
+    def num_sim_substeps(self) -> int:
+        return self._default_params.sim_substeps
+
+    @property
+    def action_shape(self) -> tuple[int]:
+        return (2,)
+
+    @property
+    def observation_shapes(self) -> dict[str, tuple[int, ...]]:
+        return {"lidar": (qlidar.NUM_ELEVATION, qlidar.NUM_AZIMUTH), "nav": (12,)}
+
+    # ----------------------------------------------------------------------------------------------------
+    def observe(self, state: EnvState, params: EnvParams) -> Obs:
+        """o = [o_n, o_l] (eq 3.28-3.29): attitude/pi, n, b and p_Delta - p in the body frame (R^T), LiDAR."""
+        path = state.world.path
+        u_look = jnp.minimum(state.u_path + params.lookahead_m, path.length)
+        p_look, _, n, b = qpath.frame(path, u_look)
+        rot = rotation_matrix(state.quad[3:6])
+        nav = jnp.concatenate(
+            [state.quad[3:6] / jnp.pi, n @ rot, b @ rot, (p_look - state.quad[0:3]) @ rot]
+        ).astype(jnp.float32)
+        nav = jnp.where(jnp.isfinite(nav), nav, 0.0)
+        return {"lidar": state.lidar.astype(jnp.float32), "nav": nav}
+
+    def _scan(self, quad: jax.Array, world: qscen.World, params: EnvParams) -> jax.Array:
+        return qlidar.scan(
+            quad[0:3], quad[3:6], world.centers, world.radii, world.mask, params.lidar_range_m
+        )
+
+    def reset_env(self, key: jax.Array, params: EnvParams) -> tuple[Obs, EnvState]:
+        """New episode: draw a scenario of the mixture, its world and the start state."""
+        k_mix, k_world = jax.random.split(key)
+        weights = params.scenario_weights
+        index = jax.random.choice(k_mix, weights.shape[0], p=weights / jnp.sum(weights))
+        spec = qscen.select_spec(params.scenarios, index)
+        world = qscen.generate_world(k_world, spec)
+        path = world.path
+        pos = world.start_position
+        # The start lies within start_noise_m of the first waypoint: a short global search suffices.
+        window = jnp.minimum(path.length, 4.0 * spec.start_noise_m + 20.0)
+        u0 = qpath.closest_u_local(
+            lambda s: qpath.evaluate(path, s), pos, 0.0, 0.0, path.length,
+            back_m=0.0, ahead_m=window, samples=32, iterations=3,
+        )
+        p0, d1, _ = qpath.evaluate(path, jnp.zeros(()))
+        quad = jnp.zeros(12, jnp.float32).at[0:3].set(pos).at[5].set(qpath.azimuth(d1))
+        p_closest = qpath.evaluate(path, u0)[0]
+        zero = jnp.zeros((), jnp.float32)
+        state = EnvState(
+            world=world,
+            quad=quad,
+            memory=init_controller(p_closest - pos),
+            offset=qaction.zero_offset(),
+            u_path=u0,
+            u_follow=u0,
+            lidar=self._scan(quad, world, params),
+            sim_step=jnp.zeros((), jnp.int32),
+            agent_step=jnp.zeros((), jnp.int32),
+            episode_return=zero,
+            path_error_sum=zero,
+            scenario_index=index.astype(jnp.int32),
+        )
+        return self.observe(state, params), state
+
+    def step_env(
+        self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams
+    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, dict[str, Any]]:
+        """One agent step without auto-reset (see module docstring)."""
+        del key  # the dynamics are deterministic
+        world = state.world
+        path = world.path
+        end_point = path.waypoints[path.num_waypoints - 1]
+        action = jnp.where(jnp.isfinite(action), action, 0.0)
+        offset = qaction.apply_action(
+            path, state.offset, state.u_path, state.u_follow, action, params.lookahead_m, params.action_scale_m
+        )
+        r_ca = qreward.collision_avoidance(state.lidar, params.reward)
+
+        def alt(s):
+            return qaction.evaluate_alternative(path, offset, s)
+
+        def substep(carry, _):
+            quad, memory, u_path, u_follow, sim_step, alive, acc = carry
+            u_follow = jnp.where(alive, qpath.closest_u_local(alt, quad[0:3], u_follow, 0.0, path.length), u_follow)
+            pa, da1, da2 = alt(u_follow)
+            thrust, memory_new = control(quad, pa, da1, da2, memory, params.gains, params.quad)
+            quad_new, diverged = safe_step(quad, thrust, params.quad, params.quad.dt_s)
+            pos = quad_new[0:3]
+            u_path_new = qpath.closest_u(path, pos, u_path)
+            dist = jnp.linalg.norm(qpath.evaluate(path, u_path_new)[0] - pos)
+            clearance = jnp.min(
+                jnp.where(world.mask, jnp.linalg.norm(world.centers - pos, axis=-1) - world.radii, jnp.inf)
+            )
+            collided = clearance <= params.safety_radius_m
+            success = (jnp.linalg.norm(pos - end_point) < params.success_radius_m) | (
+                u_path_new >= path.length - params.end_tolerance_m
+            )
+            crashed = collided | diverged
+            r = qreward.step_reward(dist, r_ca, crashed, params.reward)
+            quad = jnp.where(alive, quad_new, quad)
+            memory = _where_tree(alive, memory_new, memory)
+            u_path = jnp.where(alive, u_path_new, u_path)
+            acc = {
+                "reward": acc["reward"] + jnp.where(alive, r, 0.0),
+                "error": acc["error"] + jnp.where(alive, dist, 0.0),
+                "collision": acc["collision"] | (alive & collided),
+                "diverged": acc["diverged"] | (alive & diverged),
+                "success": acc["success"] | (alive & success & ~crashed),
+            }
+            sim_step = sim_step + alive.astype(jnp.int32)
+            alive = alive & ~(crashed | success) & (sim_step < params.max_sim_steps)
+            return (quad, memory, u_path, u_follow, sim_step, alive, acc), None
+
+        false = jnp.zeros((), bool)
+        acc0 = {
+            "reward": jnp.zeros((), jnp.float32),
+            "error": jnp.zeros((), jnp.float32),
+            "collision": false,
+            "diverged": false,
+            "success": false,
+        }
+        carry0 = (state.quad, state.memory, state.u_path, state.u_follow, state.sim_step, jnp.ones((), bool), acc0)
+        (quad, memory, u_path, u_follow, sim_step, _, acc), _ = jax.lax.scan(
+            substep, carry0, None, length=params.sim_substeps
+        )
+        reward = acc["reward"] / params.sim_substeps  # ERRATA: each step's reward / 10, summed
+        episode_return = state.episode_return + reward
+        below_min = episode_return < params.reward.r_min
+        terminated = acc["success"] | acc["collision"] | acc["diverged"] | below_min
+        truncated = ~terminated & (sim_step >= params.max_sim_steps)
+        new_state = EnvState(
+            world=world,
+            quad=quad,
+            memory=memory,
+            offset=offset,
+            u_path=u_path,
+            u_follow=u_follow,
+            lidar=self._scan(quad, world, params),
+            sim_step=sim_step,
+            agent_step=state.agent_step + 1,
+            episode_return=episode_return,
+            path_error_sum=state.path_error_sum + acc["error"],
+            scenario_index=state.scenario_index,
+        )
+        obs = self.observe(new_state, params)
+        info = {
+            "success": acc["success"],
+            "collision": acc["collision"],
+            "diverged": acc["diverged"],
+            "below_min_reward": below_min & ~(acc["success"] | acc["collision"] | acc["diverged"]),
+            "timeout": truncated,
+            "done": terminated | truncated,
+            "progression": u_path / path.length,
+            "path_error": jnp.linalg.norm(qpath.evaluate(path, u_path)[0] - quad[0:3]),
+            "ape_m": new_state.path_error_sum / jnp.maximum(sim_step, 1).astype(jnp.float32),
+            "episode_return": episode_return,
+            "episode_length": new_state.agent_step,
+            "sim_steps": sim_step,
+            "scenario_index": state.scenario_index,
+        }
+        return obs, new_state, reward, terminated, truncated, info
+
+    def step(
+        self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams
+    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, dict[str, Any]]:
+        """`step_env` with auto-reset of a finished episode (final observation in ``info["final_obs"]``)."""
+        k_step, k_reset = jax.random.split(key)
+        obs, new_state, reward, terminated, truncated, info = self.step_env(k_step, state, action, params)
+        done = terminated | truncated
+        obs_reset, state_reset = self.reset_env(k_reset, params)
+        info["final_obs"] = obs
+        state = _where_tree(done, state_reset, new_state)
+        obs = _where_tree(done, obs_reset, obs)
+        return obs, state, reward, terminated, truncated, info
+
+    def reset(self, key: jax.Array, params: EnvParams) -> tuple[Obs, EnvState]:
+        return self.reset_env(key, params)
+
+    # ----------------------------------------------------------------------------------------------------
+    def batch_reset(self, keys: jax.Array, params: EnvParams) -> tuple[Obs, EnvState]:
+        """`reset` vmapped over keys (N, 2)."""
+        return jax.vmap(self.reset_env, in_axes=(0, None))(keys, params)
+
+    def batch_step(
+        self, keys: jax.Array, states: EnvState, actions: jax.Array, params: EnvParams
+    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, dict[str, Any]]:
+        """Same result as ``vmap(step)`` but world generation runs only when some environment finished."""
+        split = jax.vmap(jax.random.split)(keys)
+        k_step, k_reset = split[:, 0], split[:, 1]
+        obs, new_states, reward, terminated, truncated, info = jax.vmap(self.step_env, in_axes=(0, 0, 0, None))(
+            k_step, states, actions, params
+        )
+        done = terminated | truncated
+        info["final_obs"] = obs
+
+        def do_reset(operand):
+            obs, new_states = operand
+            obs_r, states_r = self.batch_reset(k_reset, params)
+            sel = jax.vmap(_where_tree)
+            return sel(done, obs_r, obs), sel(done, states_r, new_states)
+
+        obs, new_states = jax.lax.cond(jnp.any(done), do_reset, lambda o: o, (obs, new_states))
+        return obs, new_states, reward, terminated, truncated, info
+
+
+# --------------------------------------------------------------------------------------------------------
+# Construction
+# --------------------------------------------------------------------------------------------------------
+_SCALAR_FIELDS = {
+    f.name
+    for f in dataclasses.fields(EnvParams)
+    if f.name not in ("scenarios", "scenario_weights", "quad", "gains", "reward")
+}
+_NESTED = {"quad": QuadParams, "gains": ControllerGains, "reward": qreward.RewardParams}
+_SPECIAL = {"max_obstacles", "start_noise_m"}
+
+
+ScenarioArg = str | qscen.ScenarioSpec | Mapping[str, float] | Sequence[str]
+
+
+def _specs_from_arg(scenario: ScenarioArg, capacity: int | None) -> tuple[list, list[float], tuple[str, ...]]:
+    if isinstance(scenario, qscen.ScenarioSpec):
+        return [scenario], [1.0], ("custom",)
+    if isinstance(scenario, str):
+        items = [(scenario, 1.0)]
+    elif isinstance(scenario, Mapping):
+        items = [(str(k), float(v)) for k, v in scenario.items()]
+    else:
+        items = [(str(k), 1.0) for k in scenario]
+    if not items:
+        raise ValueError("scenario: at least one scenario is required")
+    names = tuple(n for n, _ in items)
+    for n in names:
+        if n not in qscen.SCENARIOS:
+            raise ValueError(f"scenario: unknown scenario {n!r}; known: {', '.join(qscen.SCENARIOS)}")
+    if capacity is None:
+        capacity = max(qscen.default_capacity(n) for n in names)
+    return [qscen.named_spec(n, capacity) for n in names], [w for _, w in items], names
+
+
+def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
+    """Validated `EnvParams` for a scenario (name, spec, list of names or {name: weight} mixture).
+
+    Overrides: any scalar field of `EnvParams` (e.g. ``lookahead_m=3``), ``quad={...}``, ``gains={...}``,
+    ``reward={...}`` (fields of the nested dataclasses), ``max_obstacles`` (obstacle capacity, static) and
+    ``start_noise_m`` (replaces every scenario's start noise). Unknown names raise `ValueError`.
+    """
+    unknown = set(overrides) - _SCALAR_FIELDS - set(_NESTED) - _SPECIAL
+    if unknown:
+        allowed = sorted(_SCALAR_FIELDS | set(_NESTED) | _SPECIAL)
+        raise ValueError(f"unknown environment option(s) {sorted(unknown)}; allowed: {', '.join(allowed)}")
+    capacity = overrides.pop("max_obstacles", None)
+    if capacity is not None:
+        if not isinstance(capacity, int) or capacity < qscen.RANDOM_SLOTS + 1 or capacity > 4096:
+            raise ValueError(f"max_obstacles = {capacity!r}: allowed integers in [{qscen.RANDOM_SLOTS + 1}, 4096]")
+    specs, weights, _ = _specs_from_arg(scenario, capacity)
+    if capacity is not None:
+        for s in specs:
+            if s.obstacle_capacity != capacity:
+                raise ValueError(f"max_obstacles = {capacity} does not match the scenario's capacity")
+    noise = overrides.pop("start_noise_m", None)
+    if noise is not None:
+        check_range("EnvParams", "start_noise_m", noise, 0.0, 1000.0)
+        specs = [s.replace(start_noise_m=jnp.asarray(noise, jnp.float32)) for s in specs]
+    nested = {}
+    for name, cls in _NESTED.items():
+        sub = overrides.pop(name, None) or {}
+        if isinstance(sub, cls):
+            nested[name] = sub
+            continue
+        fields = {f.name for f in dataclasses.fields(cls)}
+        bad = set(sub) - fields
+        if bad:
+            raise ValueError(f"unknown {name} option(s) {sorted(bad)}; allowed: {', '.join(sorted(fields))}")
+        sub = {k: tuple(v) if isinstance(v, list) else v for k, v in sub.items()}
+        nested[name] = cls(**sub)
+    w = np.asarray(weights, np.float64)
+    if np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+        raise ValueError(f"scenario weights {weights} must be finite, >= 0 and not all zero")
+    params = EnvParams(
+        scenarios=qscen.stack_specs(specs),
+        scenario_weights=jnp.asarray(w / w.sum(), jnp.float32),
+        **nested,
+        **overrides,
+    )
+    return params.validate()
+
+
+def make(scenario: ScenarioArg = "train", **overrides: Any) -> QuadEnv:
+    """Environment with validated default params for ``scenario`` (see `make_params`)."""
+    params = make_params(scenario, **overrides)
+    _, _, names = _specs_from_arg(scenario, params.scenarios.obstacle_capacity)
+    return QuadEnv(params, names)
