@@ -1,0 +1,145 @@
+"""Evaluate a policy on the thesis's test suites (thesis 3.5, Tables 4.1-4.3).
+
+    python evaluate.py --suite controller            # Table 4.1: the path-following controller alone
+    python evaluate.py --suite unseen                # Table 4.3 with the policy shipped in the package
+    python evaluate.py --suite all --policy runs/X --episodes 100 --json results.json --plots figs/
+
+Every row's episodes run batched (vmap) in one compiled program.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import jax
+
+from quadjax import scenarios as qscen
+from quadjax.evaluation import make_episode_runner, summarize, zero_policy
+from quadjax.policy import THESIS_RESULTS, load_policy_fn
+
+SUITES = {
+    "controller": ("beginner", "beginner_off_path"),
+    "standard": qscen.STANDARD_SUITE,
+    "unseen": qscen.UNSEEN_SUITE,
+}
+SUITES["all"] = SUITES["standard"] + SUITES["unseen"]
+CONTROLLER_ROW_NAMES = {"beginner": "beginner-on-path", "beginner_off_path": "beginner-off-path"}
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.0f} %"
+
+
+def _m(x: float | None) -> str:
+    return "–" if x is None else f"{x:.3f} m"
+
+
+def markdown_table(rows: list[dict], controller: bool) -> str:
+    if controller:
+        head = "| scenario | episodes | success | progression | APE | thesis success | thesis progression | thesis APE |"
+        sep = "|---|---|---|---|---|---|---|---|"
+    else:
+        head = (
+            "| scenario | episodes | success | collision | timeout | progression | APE "
+            "| thesis success | thesis collision | thesis progression | thesis APE |"
+        )
+        sep = "|---|---|---|---|---|---|---|---|---|---|---|"
+    lines = [head, sep]
+    for r in rows:
+        t = THESIS_RESULTS.get(r["scenario"], {})
+        if controller:
+            lines.append(
+                f"| {r['scenario']} | {r['episodes']} | {_pct(r['success_rate'])} | {_pct(r['progression'])} "
+                f"| {_m(r['ape_m'])} | {_pct(t.get('success'))} | {_pct(t.get('progression'))} | {_m(t.get('ape_m'))} |"
+            )
+        else:
+            lines.append(
+                f"| {r['scenario']} | {r['episodes']} | {_pct(r['success_rate'])} | {_pct(r['collision_rate'])} "
+                f"| {_pct(r['timeout_rate'])} | {_pct(r['progression'])} | {_m(r['ape_m'])} "
+                f"| {_pct(t.get('success'))} | {_pct(t.get('collision'))} | {_pct(t.get('progression'))} "
+                f"| {_m(t.get('ape_m'))} |"
+            )
+    return "\n".join(lines)
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--suite", choices=sorted(SUITES), default="all")
+    p.add_argument(
+        "--policy",
+        default=None,
+        help="RUN_DIR, checkpoint file, 'zero' or 'controller' (default: the policy shipped in the package)",
+    )
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=12345, help="evaluation seed (training never uses seeds >= 10000)")
+    p.add_argument("--scenario-file", action="append", default=[], help="custom world (JSON/YAML); repeatable")
+    p.add_argument("--json", dest="json_file", default=None, help="write the results as JSON")
+    p.add_argument("--plots", default=None, help="directory for figures")
+    args = p.parse_args(argv)
+    if args.episodes < 1 or args.episodes > 100_000:
+        p.error(f"--episodes {args.episodes}: allowed 1..100000")
+    for f in args.scenario_file:
+        if not Path(f).is_file():
+            p.error(f"--scenario-file {f}: no such file")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    import quadjax.env as qenv
+
+    controller = args.suite == "controller"
+    if controller and args.policy not in (None, "zero", "controller"):
+        print("note: --suite controller evaluates the controller alone; --policy is ignored", file=sys.stderr)
+    policy_name, policy = ("controller", zero_policy) if controller else load_policy_fn(args.policy)
+
+    worlds: list[tuple[str, object]] = [(name, name) for name in SUITES[args.suite]]
+    for f in args.scenario_file:  # validated before anything compiles
+        worlds.append((Path(f).stem, qscen.load_world_file(f)))
+
+    rows = []
+    runners: dict[int, object] = {}
+    t_all = time.time()
+    for i, (row_name, scenario) in enumerate(worlds):
+        env = qenv.make(scenario)
+        cap = env.default_params.scenarios.obstacle_capacity
+        if cap not in runners:  # one compiled program per obstacle capacity
+            runners[cap] = make_episode_runner(env, policy, args.episodes)
+        t0 = time.time()
+        print(f"[{i + 1}/{len(worlds)}] {row_name}: {args.episodes} episodes ...", file=sys.stderr, flush=True)
+        outcomes = jax.device_get(runners[cap](jax.random.PRNGKey(args.seed + i), env.default_params))
+        name = CONTROLLER_ROW_NAMES.get(row_name, row_name) if controller else row_name
+        row = summarize(outcomes, name)
+        row["wall_s"] = round(time.time() - t0, 2)
+        rows.append(row)
+        print(
+            f"    success {row['success_rate']:.0%}  collision {row['collision_rate']:.0%}  "
+            f"progression {row['progression']:.0%}  APE {row['ape_m']:.3f} m  ({row['wall_s']} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+        if args.plots:
+            from quadjax.plotting import scenario_figures
+
+            scenario_figures(env, policy, Path(args.plots), row_name, seed=args.seed + i)
+
+    print(f"\npolicy: {policy_name}   episodes per row: {args.episodes}   seed: {args.seed}\n")
+    print(markdown_table(rows, controller))
+    print(f"\nwall time {time.time() - t_all:.1f} s on {jax.devices()[0].platform}")
+    if args.json_file:
+        out = {"policy": policy_name, "suite": args.suite, "seed": args.seed, "rows": rows}
+        Path(args.json_file).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json_file).write_text(json.dumps(out, indent=2))
+    if args.plots and not controller:
+        from quadjax.plotting import flight_animation
+
+        flight_animation(qenv.make(SUITES[args.suite][-1]), policy, Path(args.plots), seed=args.seed)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,113 @@
+"""Batched evaluation of a policy in a scenario (thesis 3.5: success, collision, progression, APE).
+
+All episodes of a row run together: `vmap` over episodes, stepped in a compiled `lax.while_loop` until every
+episode has ended (finished episodes are frozen by masking, no Python loop over steps).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from quadjax.env import EnvParams, QuadEnv
+
+# policy(obs_batch, key) -> actions (N, 2)
+PolicyFn = Callable[[dict[str, jax.Array], jax.Array], jax.Array]
+
+OUTCOME_KEYS = (
+    "success",
+    "collision",
+    "diverged",
+    "below_min_reward",
+    "timeout",
+    "progression",
+    "ape_m",
+    "episode_return",
+    "episode_length",
+    "sim_steps",
+)
+
+
+def zero_policy(obs: dict[str, jax.Array], key: jax.Array) -> jax.Array:
+    """The controller alone: the waypoint stays on the original path (a = 0)."""
+    del key
+    return jnp.zeros(obs["nav"].shape[:-1] + (2,), jnp.float32)
+
+
+def _freeze(done: jax.Array, old, new):
+    def sel(o, n):
+        return jnp.where(done.reshape(done.shape + (1,) * (n.ndim - done.ndim)), o, n)
+
+    return jax.tree.map(sel, old, new)
+
+
+def make_episode_runner(env: QuadEnv, policy: PolicyFn, num_episodes: int, max_agent_steps: int | None = None):
+    """Compiled ``run(key, params) -> outcomes`` for ``num_episodes`` batched episodes.
+
+    ``outcomes`` maps each of `OUTCOME_KEYS` to an ``(num_episodes,)`` array taken on each episode's last step.
+    """
+    step = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))
+    reset = jax.vmap(env.reset_env, in_axes=(0, None))
+
+    def run(key: jax.Array, params: EnvParams) -> dict[str, jax.Array]:
+        limit = max_agent_steps
+        if limit is None:
+            limit = params.max_sim_steps // params.sim_substeps + 1
+        k_reset, k_loop = jax.random.split(key)
+        obs, state = reset(jax.random.split(k_reset, num_episodes), params)
+        outcomes = {k: jnp.zeros((num_episodes,), jnp.float32) for k in OUTCOME_KEYS}
+        done = jnp.zeros((num_episodes,), bool)
+
+        def cond(carry):
+            _, _, done, _, i, _ = carry
+            return (~jnp.all(done)) & (i < limit)
+
+        def body(carry):
+            obs, state, done, outcomes, i, key = carry
+            key, k_pol, k_env = jax.random.split(key, 3)
+            action = policy(obs, k_pol)
+            obs_new, state_new, _, term, trunc, info = step(jax.random.split(k_env, num_episodes), state, action, params)
+            ended = (term | trunc) & ~done
+            outcomes = {k: jnp.where(ended, info[k].astype(jnp.float32), v) for k, v in outcomes.items()}
+            state = _freeze(done, state, state_new)
+            obs = _freeze(done, obs, obs_new)
+            return obs, state, done | term | trunc, outcomes, i + 1, key
+
+        _, state, done, outcomes, _, _ = jax.lax.while_loop(cond, body, (obs, state, done, outcomes, 0, k_loop))
+        # Episodes still running when the step limit hit count as timeouts.
+        unfinished = ~done
+        outcomes["timeout"] = jnp.where(unfinished, 1.0, outcomes["timeout"])
+        prog = state.u_path / state.world.path.length
+        ape = state.path_error_sum / jnp.maximum(state.sim_step, 1)
+        outcomes["progression"] = jnp.where(unfinished, prog, outcomes["progression"])
+        outcomes["ape_m"] = jnp.where(unfinished, ape, outcomes["ape_m"])
+        return outcomes
+
+    return jax.jit(run)
+
+
+def summarize(outcomes: dict[str, Any], scenario: str) -> dict[str, Any]:
+    """Row of the thesis's tables from per-episode outcomes (rates as fractions, eq 3.37-3.40)."""
+    o = {k: np.asarray(v, np.float64) for k, v in outcomes.items()}
+    n = int(o["success"].shape[0])
+    return {
+        "scenario": scenario,
+        "episodes": n,
+        "success_rate": float(np.mean(o["success"] > 0.5)),
+        "collision_rate": float(np.mean(o["collision"] > 0.5)),
+        "timeout_rate": float(np.mean(o["timeout"] > 0.5)),
+        "diverged_rate": float(np.mean(o.get("diverged", np.zeros(n)) > 0.5)),
+        "progression": float(np.mean(np.clip(o["progression"], 0.0, 1.0))),
+        "ape_m": float(np.mean(o["ape_m"])),
+        "mean_return": float(np.mean(o["episode_return"])),
+        "mean_sim_steps": float(np.mean(o["sim_steps"])),
+    }
+
+
+def average_path_error(distances: np.ndarray) -> float:
+    """APE of one episode: mean over simulation steps of the distance to the closest path point (eq 3.37)."""
+    return float(np.mean(np.asarray(distances, np.float64)))

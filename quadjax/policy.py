@@ -1,0 +1,45 @@
+"""Policies for evaluation: the controller alone, trained checkpoints, and the policy shipped in the package.
+
+Also holds the thesis's reported numbers (Tables 4.1-4.3) to print beside ours.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from quadjax.evaluation import PolicyFn, zero_policy
+
+PACKAGE_POLICY_DIR = Path(__file__).resolve().parent / "policies"
+DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
+
+# Thesis Table 4.1 (controller), 4.2 (standard) and 4.3 (unseen); rates as fractions, None = not reported.
+THESIS_RESULTS: dict[str, dict[str, float | None]] = {
+    "beginner-on-path": {"success": 1.00, "progression": 1.00, "ape_m": 0.05},
+    "beginner-off-path": {"success": 1.00, "progression": 1.00, "ape_m": 0.18},
+    "beginner": {"success": 0.91, "collision": None, "progression": 0.94, "ape_m": 3.05},
+    "intermediate": {"success": 0.72, "collision": 0.18, "progression": 0.83, "ape_m": 3.57},
+    "proficient": {"success": 0.44, "collision": 0.44, "progression": 0.66, "ape_m": 3.03},
+    "expert": {"success": 0.31, "collision": 0.57, "progression": 0.59, "ape_m": 3.70},
+    "helix": {"success": 1.00, "collision": 0.00, "progression": 1.00, "ape_m": 6.81},
+    "dead_end": {"success": 0.20, "collision": 0.80, "progression": 0.55, "ape_m": 4.30},
+    "vertical": {"success": 0.88, "collision": 0.00, "progression": 0.88, "ape_m": 4.82},
+    "horizontal": {"success": 1.00, "collision": 0.00, "progression": 1.00, "ape_m": 4.40},
+}
+
+
+def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
+    """Resolve ``--policy``: None (shipped default), 'zero'/'controller', a run directory or a checkpoint."""
+    if spec in ("zero", "controller"):
+        return "controller (zero action)", zero_policy
+    path = DEFAULT_POLICY if spec is None else Path(spec)
+    if not path.exists():
+        if spec is None:
+            raise FileNotFoundError(
+                f"no policy is shipped at {path}; pass --policy RUN_DIR|CHECKPOINT|zero"
+            )
+        raise FileNotFoundError(f"--policy {spec}: no such run directory or checkpoint")
+    from quadjax.checkpoint import load_policy
+
+    loaded = load_policy(path)
+    name = "shipped default" if spec is None else str(spec)
+    return name, loaded.deterministic_policy_fn()
