@@ -1,0 +1,200 @@
+"""Figures in the style of thesis Figures 4.1-4.4 and an animated flight with its LiDAR image.
+
+- `plot_world_3d` / `plot_world_top`: path, spheres drawn as spheres, trajectories coloured by outcome,
+  start and goal marked, equal axis scaling.
+- `scenario_figures`: roll out a few episodes of a policy and save ``<name>_3d.png`` and ``<name>_top.png``.
+- `flight_animation`: an animated GIF of one flight (top-down view and the 15 x 15 LiDAR image).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from quadjax import lidar as qlidar  # noqa: E402
+from quadjax import path as qpath  # noqa: E402
+from quadjax.env import QuadEnv  # noqa: E402
+from quadjax.evaluation import PolicyFn  # noqa: E402
+from quadjax.rollout import Trajectory, rollout  # noqa: E402
+
+OUTCOME_COLORS = {"success": "tab:green", "collision": "tab:red", "timeout": "tab:orange"}
+
+
+def _episode(traj: Trajectory, i: int):
+    valid = np.asarray(traj.valid[i])
+    pos = np.concatenate([np.asarray(traj.start[i, None, 0:3]), np.asarray(traj.quad[i, valid, 0:3])])
+    if bool(traj.success[i]):
+        outcome = "success"
+    elif bool(traj.collision[i]):
+        outcome = "collision"
+    else:
+        outcome = "timeout"
+    return pos, outcome
+
+
+def _world(traj: Trajectory, i: int):
+    w = jax.tree.map(lambda x: jnp.asarray(x[i]), traj.world)
+    us = np.linspace(0.0, float(w.path.length), 600)
+    pts = np.asarray(jax.vmap(lambda s: qpath.evaluate(w.path, s)[0])(jnp.asarray(us)))
+    mask = np.asarray(w.mask)
+    centers, radii = np.asarray(w.centers)[mask], np.asarray(w.radii)[mask]
+    n = int(w.path.num_waypoints)
+    return pts, np.asarray(w.path.waypoints[:n]), centers, radii
+
+
+def _set_equal_3d(ax, pts: np.ndarray) -> None:
+    lo, hi = pts.min(0), pts.max(0)
+    mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+
+
+def plot_world_3d(traj: Trajectory, episodes: list[int], title: str, ax=None):
+    """3-D view of the world of ``episodes[0]`` with the given episodes' trajectories."""
+    fig = None
+    if ax is None:
+        fig = plt.figure(figsize=(8, 7))
+        ax = fig.add_subplot(projection="3d")
+    pts, wps, centers, radii = _world(traj, episodes[0])
+    ax.plot(*pts.T, color="k", lw=1.2, ls="--", label="path")
+    ax.scatter(*wps.T, color="k", s=8)
+    uu, vv = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
+    for c, r in zip(centers, radii, strict=True):
+        ax.plot_surface(
+            c[0] + r * np.cos(uu) * np.sin(vv), c[1] + r * np.sin(uu) * np.sin(vv), c[2] + r * np.cos(vv),
+            color="tab:gray", alpha=0.35, linewidth=0,
+        )
+    extent = [pts, centers + radii[:, None], centers - radii[:, None]] if len(radii) else [pts]
+    seen = set()
+    for i in episodes:
+        pos, outcome = _episode(traj, i)
+        ax.plot(*pos.T, color=OUTCOME_COLORS[outcome], lw=1.5, label=None if outcome in seen else outcome)
+        seen.add(outcome)
+        ax.scatter(*pos[0], color="tab:blue", marker="o", s=25)
+        extent.append(pos)
+    ax.scatter(*wps[0], color="tab:blue", marker="o", s=40, label="start")
+    ax.scatter(*wps[-1], color="gold", edgecolor="k", marker="*", s=200, label="goal")
+    _set_equal_3d(ax, np.concatenate(extent))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def plot_world_top(traj: Trajectory, episodes: list[int], title: str, ax=None):
+    """Top-down (x-y) view; spheres drawn as their horizontal great circles."""
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 7))
+    pts, wps, centers, radii = _world(traj, episodes[0])
+    ax.plot(pts[:, 0], pts[:, 1], "k--", lw=1.2, label="path")
+    for c, r in zip(centers, radii, strict=True):
+        ax.add_patch(plt.Circle((c[0], c[1]), r, color="tab:gray", alpha=0.35))
+    seen = set()
+    for i in episodes:
+        pos, outcome = _episode(traj, i)
+        ax.plot(pos[:, 0], pos[:, 1], color=OUTCOME_COLORS[outcome], lw=1.5, label=None if outcome in seen else outcome)
+        seen.add(outcome)
+    ax.plot(*wps[0, :2], "o", color="tab:blue", label="start")
+    ax.plot(*wps[-1, :2], "*", color="gold", mec="k", ms=16, label="goal")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def _max_steps(env: QuadEnv) -> int:
+    p = env.default_params
+    return int(p.max_sim_steps) // p.sim_substeps + 1
+
+
+def scenario_figures(
+    env: QuadEnv, policy: PolicyFn, out_dir: Path, name: str, seed: int = 0, episodes: int = 5
+) -> list[Path]:
+    """Save ``<name>_3d.png`` and ``<name>_top.png`` for a few episodes of ``policy``.
+
+    Fixed worlds (helix, dead_end, vertical, horizontal, custom) show all episodes in the one world; random
+    worlds show the first episode's world and trajectory.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    traj = jax.device_get(rollout(env, policy, jax.random.PRNGKey(seed), episodes, _max_steps(env)))
+    random_world = bool(np.asarray(env.default_params.scenarios.random_path).any())
+    shown = [0] if random_world else list(range(episodes))
+    outcomes = ", ".join(_episode(traj, i)[1] for i in shown)
+    files = []
+    for kind, fn in (("3d", plot_world_3d), ("top", plot_world_top)):
+        fig = fn(traj, shown, f"{name} ({outcomes})")
+        f = out_dir / f"{name}_{kind}.png"
+        fig.savefig(f, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        files.append(f)
+    return files
+
+
+def flight_animation(
+    env: QuadEnv, policy: PolicyFn, out_dir: Path, seed: int = 0, frames: int = 60, name: str | None = None
+) -> Path:
+    """Animated GIF of one flight: top-down view (left) and the LiDAR closeness image (right)."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    name = name or (env.scenario_names[0] if env.scenario_names else "flight")
+    traj = jax.device_get(rollout(env, policy, jax.random.PRNGKey(seed), 1, _max_steps(env)))
+    pos, outcome = _episode(traj, 0)
+    steps = len(pos) - 1
+    idx = np.unique(np.linspace(0, max(steps - 1, 0), frames).astype(int))
+    pts, wps, centers, radii = _world(traj, 0)
+    el, az = qlidar.ray_angles_deg()
+
+    fig, (ax, axl) = plt.subplots(1, 2, figsize=(11, 5), gridspec_kw={"width_ratios": [1.2, 1]})
+    ax.plot(pts[:, 0], pts[:, 1], "k--", lw=1)
+    for c, r in zip(centers, radii, strict=True):
+        ax.add_patch(plt.Circle((c[0], c[1]), r, color="tab:gray", alpha=0.35))
+    ax.plot(*wps[-1, :2], "*", color="gold", mec="k", ms=14)
+    (line,) = ax.plot([], [], color=OUTCOME_COLORS[outcome], lw=1.5)
+    (dot,) = ax.plot([], [], "o", color="tab:blue")
+    allp = np.concatenate([pts[:, :2], pos[:, :2], (centers + radii[:, None])[:, :2], (centers - radii[:, None])[:, :2]])
+    lo, hi = allp.min(0) - 5, allp.max(0) + 5
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    img = axl.imshow(
+        np.zeros((15, 15)), vmin=0, vmax=1, cmap="inferno", origin="lower", aspect="auto",
+        extent=(az[0] - 12, az[-1] + 12, el[0] - 6.4, el[-1] + 6.4),
+    )
+    axl.set_xlabel("azimuth [deg] (0 = heading)")
+    axl.set_ylabel("elevation [deg]")
+    fig.colorbar(img, ax=axl, label="closeness")
+    title = fig.suptitle("")
+
+    def update(k):
+        i = idx[k]
+        line.set_data(pos[: i + 2, 0], pos[: i + 2, 1])
+        dot.set_data([pos[i + 1, 0]], [pos[i + 1, 1]])
+        img.set_data(np.asarray(traj.lidar[0, i]))
+        title.set_text(f"{name}: t = {0.1 * (i + 1):.1f} s, outcome: {outcome}")
+        return line, dot, img, title
+
+    anim = FuncAnimation(fig, update, frames=len(idx), blit=False)
+    f = out_dir / f"{name}_flight.gif"
+    anim.save(f, writer=PillowWriter(fps=10))
+    plt.close(fig)
+    return f

@@ -1,0 +1,90 @@
+"""Full trajectories of any policy in any scenario, as arrays (for analysis and plotting).
+
+    traj = quadjax.rollout.rollout(env, policy, key, num_episodes=8, num_steps=3000)
+    traj.quad.shape == (8, 3000, 12); traj.valid marks the steps before each episode ended.
+
+One episode per row; an environment that finished is frozen (no auto-reset), so row i is exactly one
+episode in world ``traj.world`` (leaves with leading axis ``num_episodes``).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from quadjax.env import EnvParams, QuadEnv
+from quadjax.evaluation import PolicyFn, _freeze
+from quadjax.scenarios import World
+
+
+@struct.dataclass
+class Trajectory:
+    world: World  # leaves (N, ...)
+    quad: jax.Array  # (N, T, 12) state after each agent step
+    actions: jax.Array  # (N, T, 2)
+    lidar: jax.Array  # (N, T, 15, 15) scan the action was taken on
+    rewards: jax.Array  # (N, T)
+    path_error: jax.Array  # (N, T) distance to the original path after the step [m]
+    valid: jax.Array  # (N, T) bool, True while the episode was running
+    success: jax.Array  # (N,) bool outcome
+    collision: jax.Array  # (N,)
+    timeout: jax.Array  # (N,) cut off at t_max or still running at num_steps
+    start: jax.Array  # (N, 12) initial state
+
+
+def rollout(
+    env: QuadEnv,
+    policy: PolicyFn,
+    key: jax.Array,
+    num_episodes: int,
+    num_steps: int,
+    params: EnvParams | None = None,
+) -> Trajectory:
+    """Roll out ``num_episodes`` episodes for at most ``num_steps`` agent steps (compiled ``lax.scan``)."""
+    params = env.default_params if params is None else params
+    return _rollout_fn(env, policy, num_episodes, num_steps)(key, params)
+
+
+def _rollout_fn(env: QuadEnv, policy: PolicyFn, n: int, num_steps: int):
+    step = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))
+    reset = jax.vmap(env.reset_env, in_axes=(0, None))
+
+    @jax.jit
+    def run(key: jax.Array, params: EnvParams) -> Trajectory:
+        k_reset, k_loop = jax.random.split(key)
+        obs, state = reset(jax.random.split(k_reset, n), params)
+        start = state.quad
+
+        def body(carry, _):
+            obs, state, done, outcome, key = carry
+            key, k_pol, k_env = jax.random.split(key, 3)
+            action = policy(obs, k_pol)
+            obs_new, state_new, reward, term, trunc, info = step(jax.random.split(k_env, n), state, action, params)
+            valid = ~done
+            ended = (term | trunc) & valid
+            outcome = {k: jnp.where(ended, info[k], v) for k, v in outcome.items()}
+            rec = (state_new.quad, action, obs["lidar"], reward, info["path_error"], valid)
+            state = _freeze(done, state, state_new)
+            obs = _freeze(done, obs, obs_new)
+            return (obs, state, done | term | trunc, outcome, key), rec
+
+        outcome0 = {k: jnp.zeros((n,), bool) for k in ("success", "collision", "timeout")}
+        carry = (obs, state, jnp.zeros((n,), bool), outcome0, k_loop)
+        (_, state, done, outcome, _), rec = jax.lax.scan(body, carry, None, length=num_steps)
+        quad, actions, lidar, rewards, err, valid = (jnp.swapaxes(x, 0, 1) for x in rec)
+        return Trajectory(
+            world=state.world,
+            quad=quad,
+            actions=actions,
+            lidar=lidar,
+            rewards=rewards,
+            path_error=err,
+            valid=valid,
+            success=outcome["success"],
+            collision=outcome["collision"],
+            timeout=outcome["timeout"] | ~done,
+            start=start,
+        )
+
+    return run
