@@ -142,11 +142,12 @@ def safe_step(
 ) -> tuple[jax.Array, jax.Array]:
     """RK4 step that never emits NaN: returns ``(new_state, diverged)``.
 
-    If the integrated state diverges, the previous (finite) state is returned and ``diverged`` is True; the
-    caller must end the episode as a failure.
+    If the integrated state diverges, or the thrust is not finite, the previous (finite) state is returned
+    and ``diverged`` is True; the caller must end the episode as a failure.
     """
+    bad_thrust = ~jnp.all(jnp.isfinite(thrust))
     thrust = jnp.where(jnp.isfinite(thrust), thrust, 0.0)
     new = rk4_step(state, thrust, quad, dt)
-    diverged = is_diverged(new) | is_diverged(state)
+    diverged = is_diverged(new) | is_diverged(state) | bad_thrust
     safe_prev = jnp.where(jnp.isfinite(state), state, 0.0)
     return jnp.where(diverged, safe_prev, new), diverged

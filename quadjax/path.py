@@ -153,10 +153,22 @@ def azimuth(d1: jax.Array) -> jax.Array:
 # Closest point
 # --------------------------------------------------------------------------------------------------------
 def _newton(eval_fn, position: jax.Array, u: jax.Array, lo, hi, iterations: int) -> jax.Array:
-    """Safeguarded Newton steps on f(u) = |P(u) - x|^2 / 2, clipped to [lo, hi]."""
+    """Safeguarded Newton steps on f(u) = |P(u) - x|^2 / 2, clipped to [lo, hi].
+
+    The derivatives are those of the blended position P(u) itself (forward-mode autodiff through
+    ``eval_fn(u)[0]``), not ``eval_fn``'s d1/d2: eq 2.27/2.28 inserted into eq 2.25 leave out the
+    derivatives of the membership functions, so r . d1 = 0 is not the closest point (up to ~1 m off in u).
+    """
+
+    def pos_fn(s):
+        return eval_fn(s)[0]
+
+    def d1_fn(s):
+        return jax.jvp(pos_fn, (s,), (jnp.ones_like(s),))[1]
 
     def body(_, u):
-        pos, d1, d2 = eval_fn(u)
+        pos, d1 = jax.jvp(pos_fn, (u,), (jnp.ones_like(u),))
+        d2 = jax.jvp(d1_fn, (u,), (jnp.ones_like(u),))[1]
         r = pos - position
         g = jnp.dot(r, d1)
         h = jnp.dot(d1, d1) + jnp.dot(r, d2)

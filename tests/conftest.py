@@ -1,0 +1,53 @@
+"""Shared test setup: JAX persistent compilation cache and common fixtures.
+
+float32 stays the default (as in production); no test enables x64 globally.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import jax
+import pytest
+
+REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
+SPEC_VECTORS = pathlib.Path("/work/shared/spec/vectors")
+
+# Persistent compilation cache: a second run of the suite skips most XLA compilation.
+jax.config.update("jax_compilation_cache_dir", str(REPO_ROOT / ".jax_cache"))
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+from quadjax.params import ControllerGains, QuadParams  # noqa: E402
+
+
+def load_vectors(name: str) -> dict:
+    """A reference-vector file from the spec (skips the test if the spec is not mounted)."""
+    path = SPEC_VECTORS / name
+    if not path.exists():
+        pytest.skip(f"reference vectors {path} not available")
+    with path.open() as f:
+        return json.load(f)
+
+
+@pytest.fixture(scope="session")
+def quad() -> QuadParams:
+    """Thesis Table 3.1 parameters."""
+    return QuadParams.create()
+
+
+@pytest.fixture(scope="session")
+def gains() -> ControllerGains:
+    """Thesis Table 3.2 gains."""
+    return ControllerGains.create()
+
+
+@pytest.fixture(scope="session")
+def qpmi_vectors() -> dict:
+    return load_vectors("qpmi.json")
+
+
+@pytest.fixture(scope="session")
+def controller_vectors() -> dict:
+    return load_vectors("controller.json")
