@@ -8,9 +8,9 @@ closeness c = clip(1 - d / d_max, 0, 1), and 0 where nothing is hit within range
 
 from __future__ import annotations
 
-import numpy as np
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from quadjax.dynamics import rotation_matrix
 
@@ -42,7 +42,6 @@ def ray_distances(
     centers: jax.Array,
     radii: jax.Array,
     mask: jax.Array,
-    range_m: float = RANGE_M,
 ) -> jax.Array:
     """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit.
 
@@ -76,4 +75,4 @@ def scan(
     range_m: float = RANGE_M,
 ) -> jax.Array:
     """LiDAR closeness image (15, 15) in [0, 1] for spheres ``centers (K, 3)``, ``radii (K,)``, ``mask (K,)``."""
-    return closeness(ray_distances(position, euler, centers, radii, mask, range_m), range_m)
+    return closeness(ray_distances(position, euler, centers, radii, mask), range_m)

@@ -11,12 +11,17 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 from flax import struct
 
 Vec3 = tuple[float, float, float]
 
 
 def _is_concrete_number(value: Any) -> bool:
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
+    if isinstance(value, np.generic):
+        value = value.item()
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
@@ -38,6 +43,7 @@ def check_range(
     for v in values:
         if not _is_concrete_number(v):
             continue
+        v = float(np.asarray(v))
         bad = not math.isfinite(v)
         if low is not None:
             bad |= v < low if low_inclusive else v <= low
