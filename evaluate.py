@@ -27,6 +27,7 @@ SUITES = {
     "unseen": qscen.UNSEEN_SUITE,
 }
 SUITES["all"] = SUITES["standard"] + SUITES["unseen"]
+SUITES["custom"] = ()  # only the worlds given with --scenario-file
 CONTROLLER_ROW_NAMES = {"beginner": "beginner-on-path", "beginner_off_path": "beginner-off-path"}
 
 
@@ -85,6 +86,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     for f in args.scenario_file:
         if not Path(f).is_file():
             p.error(f"--scenario-file {f}: no such file")
+    if args.suite == "custom" and not args.scenario_file:
+        p.error("--suite custom needs at least one --scenario-file")
     return args
 
 
@@ -99,7 +102,11 @@ def main(argv: list[str] | None = None) -> int:
 
     worlds: list[tuple[str, object]] = [(name, name) for name in SUITES[args.suite]]
     for f in args.scenario_file:  # validated before anything compiles
-        worlds.append((Path(f).stem, qscen.load_world_file(f)))
+        try:
+            worlds.append((Path(f).stem, qscen.load_world_file(f)))
+        except ValueError as exc:
+            print(f"error: --scenario-file {exc}", file=sys.stderr)
+            return 2
 
     rows = []
     runners: dict[int, object] = {}
@@ -137,7 +144,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.plots and not controller:
         from quadjax.plotting import flight_animation
 
-        flight_animation(qenv.make(SUITES[args.suite][-1]), policy, Path(args.plots), seed=args.seed)
+        name, scenario = worlds[-1]
+        gif = flight_animation(qenv.make(scenario), policy, Path(args.plots), seed=args.seed, name=name)
+        print(f"figures in {args.plots} (flight animation: {gif.name})")
     return 0
 
 

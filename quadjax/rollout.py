@@ -41,7 +41,8 @@ def rollout(
     num_steps: int,
     params: EnvParams | None = None,
 ) -> Trajectory:
-    """Roll out ``num_episodes`` episodes for at most ``num_steps`` agent steps (compiled ``lax.scan``)."""
+    """Roll out ``num_episodes`` episodes for at most ``num_steps`` agent steps (compiled ``lax.while_loop``
+    that stops as soon as every episode has ended)."""
     params = env.default_params if params is None else params
     return _rollout_fn(env, policy, num_episodes, num_steps)(key, params)
 
@@ -56,8 +57,15 @@ def _rollout_fn(env: QuadEnv, policy: PolicyFn, n: int, num_steps: int):
         obs, state = reset(jax.random.split(k_reset, n), params)
         start = state.quad
 
-        def body(carry, _):
-            obs, state, done, outcome, key = carry
+        example = (state.quad, jnp.zeros((n, 2)), obs["lidar"], jnp.zeros((n,)), jnp.zeros((n,)), jnp.zeros((n,), bool))
+        buffers = jax.tree.map(lambda x: jnp.zeros((num_steps,) + x.shape, x.dtype), example)
+
+        def cond(carry):
+            _, _, done, _, _, i, _ = carry
+            return (i < num_steps) & ~jnp.all(done)
+
+        def body(carry):
+            obs, state, done, outcome, key, i, buffers = carry
             key, k_pol, k_env = jax.random.split(key, 3)
             action = policy(obs, k_pol)
             obs_new, state_new, reward, term, trunc, info = step(jax.random.split(k_env, n), state, action, params)
@@ -65,13 +73,15 @@ def _rollout_fn(env: QuadEnv, policy: PolicyFn, n: int, num_steps: int):
             ended = (term | trunc) & valid
             outcome = {k: jnp.where(ended, info[k], v) for k, v in outcome.items()}
             rec = (state_new.quad, action, obs["lidar"], reward, info["path_error"], valid)
+            buffers = jax.tree.map(lambda b, r: b.at[i].set(r.astype(b.dtype)), buffers, rec)
             state = _freeze(done, state, state_new)
             obs = _freeze(done, obs, obs_new)
-            return (obs, state, done | term | trunc, outcome, key), rec
+            return obs, state, done | term | trunc, outcome, key, i + 1, buffers
 
         outcome0 = {k: jnp.zeros((n,), bool) for k in ("success", "collision", "timeout")}
-        carry = (obs, state, jnp.zeros((n,), bool), outcome0, k_loop)
-        (_, state, done, outcome, _), rec = jax.lax.scan(body, carry, None, length=num_steps)
+        carry = (obs, state, jnp.zeros((n,), bool), outcome0, k_loop, 0, buffers)
+        _, state, done, outcome, _, _, rec = jax.lax.while_loop(cond, body, carry)
+        # Steps after the loop stopped stay zero with valid = False.
         quad, actions, lidar, rewards, err, valid = (jnp.swapaxes(x, 0, 1) for x in rec)
         return Trajectory(
             world=state.world,
