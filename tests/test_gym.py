@@ -58,7 +58,7 @@ def test_spaces_and_one_step(single_env):
 
 
 def test_time_limit_is_truncation_and_reset_starts_over():
-    env = qgym.QuadjaxEnv(SCENARIO, max_sim_steps=20)
+    env = qgym.QuadjaxEnv(env=qenv.make(SCENARIO), params=qenv.make_params(SCENARIO, max_sim_steps=20))
     env.reset(seed=0)
     _, _, terminated, truncated, _ = env.step(np.zeros(2))
     assert not (terminated or truncated)
@@ -116,13 +116,18 @@ def test_vector_env_reset_step_spaces_and_determinism(vector_env):
         vector_env.reset(seed=[1, 2])
 
 
-def test_vector_env_same_step_autoreset():
-    vec = qgym.QuadjaxVectorEnv(NUM_ENVS, SCENARIO, max_sim_steps=20)
-    obs0, _ = vec.reset(seed=7)
-    zeros = np.zeros((NUM_ENVS, 2), np.float32)
-    obs1, _, terminated, truncated, info = vec.step(zeros)
-    assert not np.any(terminated | truncated)
-    obs2, reward, terminated, truncated, info = vec.step(zeros)
+def test_vector_env_same_step_autoreset(vector_env):
+    vec = vector_env
+    default = vec.params
+    vec.params = qenv.make_params(SCENARIO, max_sim_steps=20)  # params are data: no recompilation
+    try:
+        obs0, _ = vec.reset(seed=7)
+        zeros = np.zeros((NUM_ENVS, 2), np.float32)
+        obs1, _, terminated, truncated, info = vec.step(zeros)
+        assert not np.any(terminated | truncated)
+        obs2, reward, terminated, truncated, info = vec.step(zeros)
+    finally:
+        vec.params = default
     assert np.all(truncated) and not np.any(terminated) and np.all(np.isfinite(reward))
     assert info["_final_obs"].all() and info["final_obs"].dtype == object
     for i in range(NUM_ENVS):
@@ -132,4 +137,3 @@ def test_vector_env_same_step_autoreset():
     assert np.all(info["final_info"]["timeout"]) and np.all(info["final_info"]["sim_steps"] == 20)
     assert np.all(np.asarray(vec.states.sim_step) == 0)
     assert obs2 in vec.observation_space
-    vec.close()

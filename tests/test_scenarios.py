@@ -112,9 +112,16 @@ def test_helix():
     assert start.std(0).min() > 1.5  # U(-5, 5) per axis: std 2.9
 
 
+def _worlds_via_env(name: str, n: int = 16) -> qscen.World:
+    """Worlds drawn by the env's (already compiled, capacity-128) reset: no extra compile for dead_end."""
+    params = params_for(name)
+    ws = [reset(jax.random.key(1000 + i), params)[1].world for i in range(n)]
+    return jax.tree.map(lambda *x: np.stack(x), *ws)
+
+
 @pytest.mark.parametrize("name", ["horizontal", "vertical", "dead_end"])
 def test_fixed_worlds_start_noise_bounds(name):
-    w = worlds(qscen.named_spec(name, qscen.default_capacity(name)), seed=1)
+    w = _worlds_via_env(name) if name == "dead_end" else worlds(qscen.named_spec(name), seed=1)
     start = np.asarray(w.start_position)
     assert np.abs(start).max() <= 5.0 + 1e-5
     assert start.std(0).min() > 1.5 and np.abs(start).max() > 4.0
