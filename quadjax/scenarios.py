@@ -288,20 +288,30 @@ def world_from_dict(data: Mapping[str, Any], name: str = "custom scenario", **kw
         r = np.asarray(radii, np.float64)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: waypoints/obstacles must be numbers: {exc}") from None
-    noise = float(data.get("start_noise_m", 0.0))
+    try:
+        noise = float(data.get("start_noise_m", 0.0))
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: start_noise_m = {data['start_noise_m']!r} must be a number") from None
     return fixed_spec(wp, c, r, noise, name=name, **kwargs)
 
 
 def load_world_file(file: str | FsPath, **kwargs: Any) -> ScenarioSpec:
-    """Custom world from a JSON or YAML file (format of `world_from_dict`)."""
-    file = FsPath(file)
-    text = file.read_text()
-    if file.suffix.lower() in (".yaml", ".yml"):
-        import yaml
+    """Custom world from a JSON or YAML file (format of `world_from_dict`).
 
-        data = yaml.safe_load(text)
-    else:
-        data = json.loads(text)
+    Every problem (unreadable file, invalid JSON/YAML, bad content) raises `ValueError` naming the file.
+    """
+    import yaml
+
+    file = FsPath(file)
+    try:
+        text = file.read_text()
+    except OSError as exc:
+        raise ValueError(f"{file}: cannot read the world file: {exc.strerror or exc}") from None
+    is_yaml = file.suffix.lower() in (".yaml", ".yml")
+    try:
+        data = yaml.safe_load(text) if is_yaml else json.loads(text)
+    except (yaml.YAMLError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{file}: not valid {'YAML' if is_yaml else 'JSON'}: {exc}") from None
     return world_from_dict(data, name=str(file), **kwargs)
 
 

@@ -303,6 +303,7 @@ BAD_WORLDS = [
     ({"waypoints": [[i, 0, 0] for i in range(40)]}, "at most 32 waypoints"),
     ({"waypoints": [["a", 0, 0], [1, 0, 0], [2, 0, 0]]}, "must be numbers"),
     ({"waypoints": CUSTOM["waypoints"], "start_noise_m": -2}, "start_noise_m"),
+    ({"waypoints": CUSTOM["waypoints"], "start_noise_m": "lots"}, "start_noise_m = 'lots' must be a number"),
 ]
 
 
@@ -334,6 +335,12 @@ def test_bad_world_files_are_rejected_naming_the_file(tmp_path, suffix):
         nan_file.write_text("waypoints:\n- [0, 0, 0]\n- [1, .nan, 0]\n- [2, 0, 0]\n")
     with pytest.raises(ValueError, match="NaN"):
         qscen.load_world_file(nan_file)
+    broken = tmp_path / f"broken{suffix}"
+    broken.write_text('{"waypoints": [[0, 0, 0], [1, 0, 0]' if suffix == ".json" else "waypoints: [[0, 0, 0]\n  - :")
+    with pytest.raises(ValueError, match=f"{broken}: not valid {'JSON' if suffix == '.json' else 'YAML'}"):
+        qscen.load_world_file(broken)
+    with pytest.raises(ValueError, match="cannot read the world file"):
+        qscen.load_world_file(tmp_path / f"does-not-exist{suffix}")
     not_a_mapping = tmp_path / f"list{suffix}"
     not_a_mapping.write_text(json.dumps(CUSTOM["waypoints"]))
     with pytest.raises(ValueError, match="expected a mapping"):
