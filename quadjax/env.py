@@ -333,6 +333,29 @@ _SPECIAL = {"max_obstacles", "start_noise_m"}
 ScenarioArg = str | qscen.ScenarioSpec | Mapping[str, float] | Sequence[str]
 
 
+def _like_default(cls: type, name: str, value: Any) -> Any:
+    """An override in the Python type of the field's default (int <-> float as the field's default, numpy
+    scalars -> Python numbers, lists -> tuples), so that params differing only in values share one compiled program:
+    ``lookahead_m=3`` must not retrace the step that ``lookahead_m=5.0`` compiled."""
+    default = {f.name: f.default for f in dataclasses.fields(cls)}.get(name)
+
+    def coerce(v, d):
+        if isinstance(v, np.generic):
+            v = v.item()
+        if isinstance(d, float) and isinstance(v, int) and not isinstance(v, bool):
+            return float(v)
+        if isinstance(d, int) and not isinstance(d, bool) and isinstance(v, float) and v.is_integer():
+            return int(v)
+        return v
+
+    if isinstance(value, (list, tuple)):
+        value = tuple(value)
+        if isinstance(default, tuple) and len(default) == len(value):
+            return tuple(coerce(v, d) for v, d in zip(value, default, strict=True))
+        return value
+    return coerce(value, default)
+
+
 def _specs_from_arg(scenario: ScenarioArg, capacity: int | None) -> tuple[list, list[float], tuple[str, ...]]:
     if isinstance(scenario, qscen.ScenarioSpec):
         return [scenario], [1.0], ("custom",)
@@ -387,11 +410,12 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
         bad = set(sub) - fields
         if bad:
             raise ValueError(f"unknown {name} option(s) {sorted(bad)}; allowed: {', '.join(sorted(fields))}")
-        sub = {k: tuple(v) if isinstance(v, list) else v for k, v in sub.items()}
+        sub = {k: _like_default(cls, k, v) for k, v in sub.items()}
         nested[name] = cls(**sub)
     w = np.asarray(weights, np.float64)
     if np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
         raise ValueError(f"scenario weights {weights} must be finite, >= 0 and not all zero")
+    overrides = {k: _like_default(EnvParams, k, v) for k, v in overrides.items()}
     params = EnvParams(
         scenarios=qscen.stack_specs(specs),
         scenario_weights=jnp.asarray(w / w.sum(), jnp.float32),

@@ -437,3 +437,21 @@ def test_overrides_reach_params():
     assert params.lookahead_m == 3.0
     assert params.reward.weight_lambda == 0.25
     assert float(params.scenarios.start_noise_m[0]) == 2.0
+
+
+def test_overrides_of_another_number_type_share_the_compiled_step():
+    """``lookahead_m=3`` (int), numpy scalars or ``max_sim_steps=35.0`` are coerced to the field's type, so
+    params that differ only in values never retrace a jitted function."""
+    reference = jax.tree.map(lambda x: jnp.asarray(x).dtype, PARAMS["beginner"])
+    for overrides in (
+        {"lookahead_m": 3, "reward": {"weight_lambda": 1}, "quad": {"inertia_kgm2": [1, 1, 2]}},
+        {"lookahead_m": np.float32(4.0), "max_sim_steps": 35.0, "gains": {"speed_des_mps": np.int64(2)}},
+    ):
+        params = params_for("beginner", **overrides)
+        assert jax.tree.structure(params) == jax.tree.structure(PARAMS["beginner"])
+        dtypes = jax.tree.map(lambda x: jnp.asarray(x).dtype, params)
+        assert dtypes == reference
+        assert all(not isinstance(x, np.generic) for x in jax.tree.leaves(params))
+    assert params.max_sim_steps == 35 and isinstance(params.max_sim_steps, int)
+    _, state = reset(key(96), params)
+    step(key(97), state, ZERO, params)  # chex.assert_max_traces(n=1) on `step` fails on a retrace
