@@ -32,6 +32,7 @@ from env_support import (
 )
 
 from quadjax import env as qenv
+from quadjax import path as qpath
 from quadjax import reward as qreward
 from quadjax import scenarios as qscen
 
@@ -97,6 +98,24 @@ def test_step_compiles_once_for_all_scenarios_and_custom_worlds():
         out = step(key(100 + i), state, ZERO, params)
         chex.assert_tree_all_finite(out[0])
     assert step._cache_size() == 1
+
+
+def test_reset_start_state_follows_errata():
+    """Start at the first waypoint (+ noise), at rest, attitude (0, 0, chi(0)) (ERRATA "Scenarios")."""
+    for name in ("beginner", "helix"):
+        _, state = reset(key(5), PARAMS[name])
+        quad = np.asarray(state.quad)
+        d1 = qpath.evaluate(state.world.path, jnp.zeros(()))[1]
+        np.testing.assert_allclose(quad[3:5], 0.0)
+        assert quad[5] == pytest.approx(float(jnp.arctan2(d1[1], d1[0])), abs=1e-6)
+        np.testing.assert_array_equal(quad[6:], 0.0)
+        np.testing.assert_array_equal(quad[0:3], np.asarray(state.world.start_position))
+        if name == "beginner":
+            np.testing.assert_array_equal(quad[0:3], 0.0)
+            assert float(state.u_path) == pytest.approx(0.0, abs=1e-4)
+        else:
+            assert np.abs(quad[0:3] - [110.0, 0.0, -26.0]).max() <= 5.0
+            assert 0.0 <= float(state.u_path) < 15.0  # the closest point is near the path's start
 
 
 def test_default_capacities_and_names():
