@@ -9,13 +9,16 @@ almost no position error and the agent drifted (thesis Table 4.2: 3.05 m APE wit
 instead follows the original path displaced by a smooth offset field parametrised by the original path's
 arc length u:
 
-    A(u) = P(u) + o(u),   o(u) = o_a + (o_t - o_a) S((u - u_a) / B),   S(x) = x (2 - x) on [0, 1],
+    A(u) = P(u) + o(u),   o on [u_a, u_a + B] = cubic Hermite from (o_a, m_a) to (o_t, 0),
 
-where u_a is where the quadcopter is on the followed path when the action is taken, o_a the offset the
-previous alternative path had there (so A is continuous in time: the quadcopter's own deviation stays a
+where u_a is where the quadcopter is on the followed path when the action is taken, o_a and m_a the offset
+and offset slope the previous alternative path had there (so A is continuous *and* has a continuous tangent
+from one action to the next: the heading command never jumps, and the quadcopter's own deviation stays a
 position error for the PID to correct), o_t = w - p_{T,Delta} the commanded offset and B = u_{T,Delta} - u_a.
-A(u) passes through w at u_{T,Delta}, arrives there with zero lateral slope and keeps o_t beyond. With a
-zero action and o_a = 0, A is exactly the original path, so the agent's path following is the controller's.
+Before u_a the offset continues as the Hermite's second-order Taylor expansion (position, slope and
+curvature continuous at the quadcopter), beyond u_a + B it stays o_t. A(u) passes through w
+at u_{T,Delta}. With a zero action and o_a = m_a = 0, A is exactly the original path, so the agent's path
+following is the controller's.
 """
 
 from __future__ import annotations
@@ -34,23 +37,38 @@ class OffsetPath:
     u_anchor: jax.Array  # () u_a [m]
     offset_anchor: jax.Array  # (3,) o_a [m], world frame
     offset_target: jax.Array  # (3,) o_t [m], world frame
+    slope_anchor: jax.Array  # (3,) m_a = do/du at u_a
     blend_m: jax.Array  # () B [m]
 
 
 def zero_offset() -> OffsetPath:
     z = jnp.zeros(3, jnp.float32)
-    return OffsetPath(jnp.zeros((), jnp.float32), z, z, jnp.ones((), jnp.float32))
+    return OffsetPath(jnp.zeros((), jnp.float32), z, z, z, jnp.ones((), jnp.float32))
 
 
 def offset_at(offset: OffsetPath, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """o(u), do/du, d2o/du2."""
-    x = (u - offset.u_anchor) / offset.blend_m
-    inside = (x > 0.0) & (x < 1.0)
+    """o(u), do/du, d2o/du2 of the offset field (cubic Hermite on [u_a, u_a + B], C1 everywhere)."""
+    b = offset.blend_m
+    x = (u - offset.u_anchor) / b
     xc = jnp.clip(x, 0.0, 1.0)
-    delta = offset.offset_target - offset.offset_anchor
-    o = offset.offset_anchor + delta * (xc * (2.0 - xc))
-    d1 = jnp.where(inside, delta * (2.0 - 2.0 * xc) / offset.blend_m, 0.0)
-    d2 = jnp.where(inside, delta * (-2.0 / offset.blend_m**2), 0.0)
+    oa, ot, ma = offset.offset_anchor, offset.offset_target, offset.slope_anchor * b  # slope per unit x
+    x2, x3 = xc * xc, xc * xc * xc
+    h00, h10, h01 = 2 * x3 - 3 * x2 + 1, x3 - 2 * x2 + xc, -2 * x3 + 3 * x2
+    d00, d10, d01 = 6 * x2 - 6 * xc, 3 * x2 - 4 * xc + 1, -6 * x2 + 6 * xc
+    e00, e10, e01 = 12 * xc - 6, 6 * xc - 4, -12 * xc + 6
+    o = h00 * oa + h10 * ma + h01 * ot
+    d1 = (d00 * oa + d10 * ma + d01 * ot) / b
+    d2 = (e00 * oa + e10 * ma + e01 * ot) / (b * b)
+    # Before the anchor: the second-order Taylor expansion at u_a, so that position, slope *and* curvature
+    # (the controller's feedforward) are continuous where the quadcopter is when the action is taken.
+    before = x < 0.0
+    after = x >= 1.0
+    s = u - offset.u_anchor
+    curv0 = (-6.0 * oa - 4.0 * ma + 6.0 * ot) / (b * b)
+    o_before = oa + offset.slope_anchor * s + 0.5 * curv0 * s * s
+    o = jnp.where(before, o_before, jnp.where(after, ot, o))
+    d1 = jnp.where(before, offset.slope_anchor + curv0 * s, jnp.where(after, 0.0, d1))
+    d2 = jnp.where(before, curv0, jnp.where(after, 0.0, d2))
     return o, d1, d2
 
 
@@ -82,6 +100,6 @@ def apply_action(
 ) -> OffsetPath:
     """New alternative path after action a (continuous with the previous one at the quadcopter)."""
     u_look, target = waypoint_offset(path, u_closest, action, lookahead_m, action_scale_m)
-    anchor, _, _ = offset_at(offset, u_follow)
+    anchor, slope, _ = offset_at(offset, u_follow)
     blend = jnp.maximum(u_look - u_follow, 0.5)
-    return OffsetPath(u_anchor=u_follow, offset_anchor=anchor, offset_target=target, blend_m=blend)
+    return OffsetPath(u_anchor=u_follow, offset_anchor=anchor, offset_target=target, slope_anchor=slope, blend_m=blend)

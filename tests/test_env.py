@@ -249,15 +249,13 @@ def _assert_trees_match(a, b) -> None:
             np.testing.assert_array_equal(x, y)
 
 
-@pytest.mark.parametrize("mode, replay_steps", [(ZERO_ACTION, 3), (UNIFORM, 1)], ids=["zero-3-steps", "random-1-step"])
+@pytest.mark.parametrize("mode, replay_steps", [(ZERO_ACTION, 3), (UNIFORM, 3)], ids=["zero-3-steps", "random-3-steps"])
 def test_batch_step_equals_per_env_step_including_resets(mode, replay_steps):
     """`batch_step` (world generation behind one `lax.cond` for the batch) = `vmap(step)` (per-env reset):
     replay the rollout's first steps env by env with the single-env `step` and the same keys.
 
-    Two separately compiled programs agree to float rounding, not bit for bit. Random actions are compared
-    for one step only: the alternative path's tangent jumps at its anchor (S'(0) = 2 in `quadjax.action`),
-    so the first sub-step's heading reference of the *next* step can flip on the last bit of u_follow and
-    the trajectories then differ by ~0.04 rad in yaw.
+    Two separately compiled programs agree to float rounding, not bit for bit (XLA may fuse and vectorise
+    them differently); the alternative path is C2 at the quadcopter, so no reference switches on the last bit.
     """
     params = PARAMS["expert"]
     # Odd envs start 5 sim steps before the time limit: they end and reset in step 0, the others do not;
