@@ -12,7 +12,9 @@ import jax
 import pytest
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
-SPEC_VECTORS = pathlib.Path("/work/shared/spec/vectors")
+# The original implementation's reference values (copied from ../shared/spec/vectors so the suite never
+# depends on a checkout layout).
+SPEC_VECTORS = REPO_ROOT / "tests" / "data" / "vectors"
 
 # Persistent compilation cache: a second run of the suite skips most XLA compilation.
 jax.config.update("jax_compilation_cache_dir", str(REPO_ROOT / ".jax_cache"))
@@ -23,10 +25,9 @@ from quadjax.params import ControllerGains, QuadParams  # noqa: E402
 
 
 def load_vectors(name: str) -> dict:
-    """A reference-vector file from the spec (skips the test if the spec is not mounted)."""
+    """A reference-vector file of the original implementation (tests/data/vectors)."""
     path = SPEC_VECTORS / name
-    if not path.exists():
-        pytest.skip(f"reference vectors {path} not available")
+    assert path.exists(), f"reference vectors {path} missing"
     with path.open() as f:
         return json.load(f)
 
