@@ -30,6 +30,15 @@ from flax import struct
 from quadjax import path as qpath
 
 
+BEHIND_M = 1.0  # how far behind the anchor the offset's Taylor expansion is used [m]
+MAX_SLOPE = 4.0  # bound on |do/du| carried from one alternative path to the next
+
+
+def _cap_norm(v: jax.Array, limit) -> jax.Array:
+    n = jnp.linalg.norm(v)
+    return jnp.where(n > limit, v * (limit / jnp.maximum(n, 1e-12)), v)
+
+
 @struct.dataclass
 class OffsetPath:
     """Offset field of the alternative path (see module docstring)."""
@@ -61,14 +70,17 @@ def offset_at(offset: OffsetPath, u: jax.Array) -> tuple[jax.Array, jax.Array, j
     d2 = (e00 * oa + e10 * ma + e01 * ot) / (b * b)
     # Before the anchor: the second-order Taylor expansion at u_a, so that position, slope *and* curvature
     # (the controller's feedforward) are continuous where the quadcopter is when the action is taken.
+    # The expansion is used at most BEHIND_M behind the anchor and held constant further back, so a
+    # projection that slides backwards can never feed a growing offset into the next action's anchor.
     before = x < 0.0
     after = x >= 1.0
-    s = u - offset.u_anchor
+    s = jnp.maximum(u - offset.u_anchor, -BEHIND_M)
     curv0 = (-6.0 * oa - 4.0 * ma + 6.0 * ot) / (b * b)
     o_before = oa + offset.slope_anchor * s + 0.5 * curv0 * s * s
     o = jnp.where(before, o_before, jnp.where(after, ot, o))
-    d1 = jnp.where(before, offset.slope_anchor + curv0 * s, jnp.where(after, 0.0, d1))
-    d2 = jnp.where(before, curv0, jnp.where(after, 0.0, d2))
+    far_behind = u - offset.u_anchor < -BEHIND_M
+    d1 = jnp.where(before, jnp.where(far_behind, 0.0, offset.slope_anchor + curv0 * s), jnp.where(after, 0.0, d1))
+    d2 = jnp.where(before, jnp.where(far_behind, 0.0, curv0), jnp.where(after, 0.0, d2))
     return o, d1, d2
 
 
@@ -77,6 +89,20 @@ def evaluate_alternative(path: qpath.Path, offset: OffsetPath, u: jax.Array):
     p, d1, d2 = qpath.evaluate(path, u)
     o, o1, o2 = offset_at(offset, u)
     return p + o, d1 + o1, d2 + o2
+
+
+def controller_reference(path: qpath.Path, offset: OffsetPath, u: jax.Array, max_feedforward_mps2):
+    """What the controller follows at u: (A(u), dA/du, feedforward, heading).
+
+    The feedforward is d2P/du2 plus the offset's curvature capped at ``max_feedforward_mps2`` (the offset's
+    curvature is a planning artefact of up to several m/s^2, not an acceleration the quadcopter must fly);
+    the heading is the original path's azimuth, so the quadcopter keeps facing along the path while it
+    sidesteps (a steep alternative path would otherwise swing the yaw reference, and the LiDAR with it).
+    """
+    p, d1, d2 = qpath.evaluate(path, u)
+    o, o1, o2 = offset_at(offset, u)
+    o2 = _cap_norm(o2, max_feedforward_mps2)
+    return p + o, d1 + o1, d2 + o2, qpath.azimuth(d1)
 
 
 def waypoint_offset(
@@ -101,5 +127,8 @@ def apply_action(
     """New alternative path after action a (continuous with the previous one at the quadcopter)."""
     u_look, target = waypoint_offset(path, u_closest, action, lookahead_m, action_scale_m)
     anchor, slope, _ = offset_at(offset, u_follow)
+    # Keep the anchor within what actions can command (|o| <= sqrt(2) * scale) and the slope bounded.
+    anchor = _cap_norm(anchor, jnp.sqrt(2.0) * action_scale_m)
+    slope = _cap_norm(slope, MAX_SLOPE)
     blend = jnp.maximum(u_look - u_follow, 0.5)
     return OffsetPath(u_anchor=u_follow, offset_anchor=anchor, offset_target=target, slope_anchor=slope, blend_m=blend)

@@ -106,12 +106,15 @@ def control(
     memory: ControllerState,
     gains: ControllerGains,
     quad: QuadParams,
+    psi_des: jax.Array | None = None,
 ) -> tuple[jax.Array, ControllerState]:
     """One controller step: rotor thrusts (4,) and the updated memory.
 
     ``path_point``, ``path_d1``, ``path_d2`` are the closest point on the followed path and the path's first
-    and second derivative with respect to arc length there. psi_des is the path azimuth (eq 3.13).
+    and second derivative with respect to arc length there. psi_des defaults to the followed path's azimuth
+    (eq 3.13).
     """
     a_des, memory = desired_acceleration(state, path_point, path_d1, path_d2, memory, gains, quad.dt_s)
-    psi_des = jnp.arctan2(path_d1[1], path_d1[0])
+    if psi_des is None:
+        psi_des = jnp.arctan2(path_d1[1], path_d1[0])
     return thrust_from_acceleration(state, a_des, psi_des, gains, quad), memory

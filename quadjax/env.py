@@ -59,6 +59,8 @@ class EnvParams:
     success_radius_m: float = 1.0  # d_accept around the final waypoint
     end_tolerance_m: float = 0.5  # success when progress is within 0.5 m of the end
     max_sim_steps: int = 60_000  # t_max
+    heading_along_path: bool = True  # yaw reference: original path's azimuth (False: alternative path's)
+    max_offset_feedforward_mps2: float = 1.0  # cap on the alternative path's extra curvature feedforward
     sim_substeps: int = struct.field(pytree_node=False, default=10)
 
     def validate(self) -> EnvParams:
@@ -73,6 +75,7 @@ class EnvParams:
         check_range(o, "success_radius_m", self.success_radius_m, 0.0, 100.0, low_inclusive=False)
         check_range(o, "end_tolerance_m", self.end_tolerance_m, 0.0, 100.0)
         check_range(o, "max_sim_steps", self.max_sim_steps, 1, 10**9)
+        check_range(o, "max_offset_feedforward_mps2", self.max_offset_feedforward_mps2, 0.0, 100.0)
         check_range(o, "sim_substeps", self.sim_substeps, 1, 1000)
         w = np.asarray(self.scenario_weights)
         if w.ndim != 1 or w.size < 1 or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
@@ -197,8 +200,11 @@ class QuadEnv:
         def substep(carry, _):
             quad, memory, u_path, u_follow, sim_step, alive, acc = carry
             u_follow = jnp.where(alive, qpath.closest_u_local(alt, quad[0:3], u_follow, 0.0, path.length), u_follow)
-            pa, da1, da2 = alt(u_follow)
-            thrust, memory_new = control(quad, pa, da1, da2, memory, params.gains, params.quad)
+            pa, da1, ff, heading = qaction.controller_reference(
+                path, offset, u_follow, params.max_offset_feedforward_mps2
+            )
+            psi_des = jnp.where(params.heading_along_path, heading, qpath.azimuth(da1))
+            thrust, memory_new = control(quad, pa, da1, ff, memory, params.gains, params.quad, psi_des)
             quad_new, diverged = safe_step(quad, thrust, params.quad, params.quad.dt_s)
             pos = quad_new[0:3]
             u_path_new = qpath.closest_u(path, pos, u_path)
