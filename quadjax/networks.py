@@ -1,0 +1,191 @@
+"""Actor-critic policy network (thesis 3.3.3, Figures 3.3 and 3.5, Table 3.5; ERRATA "Action, observation").
+
+The thesis network, which is the default here:
+
+    LiDAR (15 x 15 closeness) -> Conv(1 -> 1, 5 x 5, stride 2, circular padding 2) -> 8 x 8 -> flatten
+                              -> Linear(64 -> 32) + ReLU                       (ERRATA: in the original)
+    concat(lidar features, 12 navigation values) = 44 features, shared by
+      actor:  tanh MLP [128, 64, 32] -> Linear(2)  (action mean)  + a state-independent log-std (2)
+      critic: tanh MLP [128, 64, 32] -> Linear(1)  (value)
+
+which has 34,399 parameters, as the original Stable-Baselines3 policy (shared feature extractor).
+
+Circular padding: the 15 columns of the scan are azimuths -180 + 24 k deg, so column 0 and column 14 are
+neighbours and the padding must wrap them. PyTorch's ``padding_mode="circular"`` (what the original used)
+wraps *both* axes, so the rows (elevations -90 ... +90 deg) also wrap by default; ``wrap_elevation=False``
+zero-pads the rows instead, which is the physically sensible choice researchers may want to try.
+
+Everything is a configurable attribute (conv channels and layers, encoder width, MLP widths, activation) so
+larger encoders can be tried; all inputs may carry any number of leading batch dimensions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import linen as nn
+
+ACTIVATIONS: dict[str, Callable[[jax.Array], jax.Array]] = {
+    "tanh": jnp.tanh,
+    "relu": nn.relu,
+    "elu": nn.elu,
+    "gelu": nn.gelu,
+    "silu": nn.silu,
+}
+
+
+def orthogonal(scale: float) -> nn.initializers.Initializer:
+    """Orthogonal weights with gain ``scale`` (the Stable-Baselines3 / PureJaxRL initialisation)."""
+    return nn.initializers.orthogonal(scale)
+
+
+def circular_pad(x: jax.Array, pad: int, wrap_rows: bool = True) -> jax.Array:
+    """Pad a ``(batch, rows, cols, channels)`` image by ``pad`` on each side of rows and columns.
+
+    Columns (azimuth) always wrap around; rows (elevation) wrap when ``wrap_rows`` (as PyTorch's
+    ``padding_mode="circular"``), otherwise they are zero-padded.
+    """
+    x = jnp.pad(x, ((0, 0), (0, 0), (pad, pad), (0, 0)), mode="wrap")
+    return jnp.pad(x, ((0, 0), (pad, pad), (0, 0), (0, 0)), mode="wrap" if wrap_rows else "constant")
+
+
+class StridedConv(nn.Module):
+    """VALID 2-D convolution, computed as a sum of ``kernel_size**2`` strided slices times the kernel taps.
+
+    Same result (and parameter layout ``kernel (k, k, C_in, C_out)``, ``bias (C_out,)``) as
+    ``nn.Conv(padding="VALID")``, but on CPU several times faster for these tiny single-channel images: XLA
+    fuses the sum into one pass instead of running a generic convolution (or materialising im2col patches).
+    """
+
+    features: int
+    kernel_size: int = 5
+    stride: int = 2
+
+    @nn.compact
+    def __call__(self, x: jax.Array) -> jax.Array:
+        k, s = self.kernel_size, self.stride
+        c_in = x.shape[-1]
+        kernel = self.param("kernel", orthogonal(np.sqrt(2.0)), (k, k, c_in, self.features))
+        bias = self.param("bias", nn.initializers.zeros, (self.features,))
+        rows = (x.shape[1] - k) // s + 1
+        cols = (x.shape[2] - k) // s + 1
+        out = bias
+        for i in range(k):
+            for j in range(k):
+                tap = x[:, i : i + s * (rows - 1) + 1 : s, j : j + s * (cols - 1) + 1 : s, :]
+                if c_in == 1 and self.features == 1:
+                    out = out + tap * kernel[i, j, 0, 0]
+                else:
+                    out = out + tap @ kernel[i, j]
+        return out
+
+
+class LidarEncoder(nn.Module):
+    """Circular-padded conv stack on the LiDAR image, flattened, optionally followed by Linear + ReLU.
+
+    ``conv_features`` lists the output channels of each conv layer (thesis: one layer, one channel); layers
+    after the first are preceded by ``conv_activation``. ``dense_features = 0`` skips the dense layer (the
+    thesis text's network, 64 LiDAR features); the ERRATA default 32 is the original code's.
+    """
+
+    conv_features: Sequence[int] = (1,)
+    kernel_size: int = 5
+    stride: int = 2
+    wrap_elevation: bool = True
+    conv_activation: str = "relu"
+    dense_features: int = 32
+
+    @nn.compact
+    def __call__(self, lidar: jax.Array) -> jax.Array:
+        batch_shape = lidar.shape[:-2]
+        x = lidar.reshape((-1, *lidar.shape[-2:], 1))
+        for i, features in enumerate(self.conv_features):
+            if i > 0:
+                x = ACTIVATIONS[self.conv_activation](x)
+            x = circular_pad(x, self.kernel_size // 2, self.wrap_elevation)
+            x = StridedConv(features, self.kernel_size, self.stride, name=f"conv_{i}")(x)
+        x = x.reshape((x.shape[0], -1))
+        if self.dense_features > 0:
+            x = nn.relu(
+                nn.Dense(self.dense_features, kernel_init=orthogonal(np.sqrt(2.0)), name="dense")(x)
+            )
+        return x.reshape((*batch_shape, x.shape[-1]))
+
+
+class MLP(nn.Module):
+    """Hidden layers with ``activation``, then a linear head (initial gain ``out_scale``)."""
+
+    hidden: Sequence[int]
+    out_features: int
+    out_scale: float
+    activation: str = "tanh"
+
+    @nn.compact
+    def __call__(self, x: jax.Array) -> jax.Array:
+        act = ACTIVATIONS[self.activation]
+        for i, width in enumerate(self.hidden):
+            x = act(nn.Dense(width, kernel_init=orthogonal(np.sqrt(2.0)), name=f"hidden_{i}")(x))
+        return nn.Dense(self.out_features, kernel_init=orthogonal(self.out_scale), name="head")(x)
+
+
+class ActorCritic(nn.Module):
+    """Gaussian actor and value critic on ``{"lidar": (..., 15, 15), "nav": (..., 12)}`` observations.
+
+    Returns ``(action_mean (..., action_dim), log_std (action_dim,), value (...))``. The log-std is a free,
+    state-independent parameter (Stable-Baselines3's ``DiagGaussianDistribution``). With
+    ``share_encoder`` (the SB3 default) actor and critic read the same LiDAR features.
+    """
+
+    conv_features: Sequence[int] = (1,)
+    kernel_size: int = 5
+    stride: int = 2
+    wrap_elevation: bool = True
+    conv_activation: str = "relu"
+    encoder_features: int = 32
+    share_encoder: bool = True
+    actor_hidden: Sequence[int] = (128, 64, 32)
+    critic_hidden: Sequence[int] = (128, 64, 32)
+    activation: str = "tanh"
+    action_dim: int = 2
+    log_std_init: float = 0.0
+
+    def _encoder(self, name: str) -> LidarEncoder:
+        return LidarEncoder(
+            conv_features=tuple(self.conv_features),
+            kernel_size=self.kernel_size,
+            stride=self.stride,
+            wrap_elevation=self.wrap_elevation,
+            conv_activation=self.conv_activation,
+            dense_features=self.encoder_features,
+            name=name,
+        )
+
+    @nn.compact
+    def __call__(self, obs: dict[str, jax.Array]) -> tuple[jax.Array, jax.Array, jax.Array]:
+        lidar, nav = obs["lidar"], obs["nav"]
+        if self.share_encoder:
+            features = self._encoder("encoder")(lidar)
+            actor_in = critic_in = jnp.concatenate([features, nav], axis=-1)
+        else:
+            actor_in = jnp.concatenate([self._encoder("actor_encoder")(lidar), nav], axis=-1)
+            critic_in = jnp.concatenate([self._encoder("critic_encoder")(lidar), nav], axis=-1)
+        mean = MLP(tuple(self.actor_hidden), self.action_dim, 0.01, self.activation, name="actor")(actor_in)
+        value = MLP(tuple(self.critic_hidden), 1, 1.0, self.activation, name="critic")(critic_in)[..., 0]
+        log_std = self.param("log_std", nn.initializers.constant(self.log_std_init), (self.action_dim,))
+        return mean, log_std, value
+
+
+def example_obs(batch_shape: tuple[int, ...] = ()) -> dict[str, jax.Array]:
+    """Zero observation with the environment's shapes (for ``init``)."""
+    return {
+        "lidar": jnp.zeros((*batch_shape, 15, 15), jnp.float32),
+        "nav": jnp.zeros((*batch_shape, 12), jnp.float32),
+    }
+
+
+def param_count(params) -> int:
+    """Number of scalar parameters in a pytree."""
+    return int(sum(np.prod(np.shape(x)) for x in jax.tree_util.tree_leaves(params)))
