@@ -1,0 +1,495 @@
+"""Proximal Policy Optimization as one compiled JAX program (thesis 2.5.3, Algorithm 1, Table 3.3).
+
+PureJaxRL-style: `make_train(config)` returns ``train(key)``, a pure function of a PRNG key that runs the
+whole training (``jax.vmap(train)(keys)`` trains several seeds at once). The reader meets the loop in the
+order it runs, inside `Trainer.update`:
+
+1. rollout: ``num_steps`` agent steps of ``num_envs`` environments (a `lax.scan`); actions are sampled from
+   a diagonal Gaussian with a state-independent log-std, clipped to [-1, 1] only when sent to the
+   environment (the log-prob is of the unclipped sample, as Stable-Baselines3);
+2. GAE (eq of Schulman et al. 2016, a reverse `lax.scan`) with termination and truncation kept apart: a
+   time-limit truncation bootstraps from V(final observation), a termination does not (PureJaxRL issue 20);
+3. ``num_epochs`` epochs over ``num_minibatches`` shuffled minibatches of the clipped-surrogate loss
+   (eq 2.39) + value loss + entropy bonus, with advantage normalisation and global-norm gradient clipping.
+
+Observation normalisation (running mean/variance, merged per environment step with Chan et al.'s parallel
+update) lives in the `RunnerState` -- not in the environment state (PureJaxRL issue 21) -- and therefore in
+the checkpoint. The runner state also carries the PRNG key, so training can be run in chunks
+(`Trainer.run_updates`) with checkpoints and resumption, bit-identical to one uninterrupted ``train(key)``.
+Per-update metrics come back as arrays from the scan; nothing calls back to the host inside the loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
+from typing import Any, NamedTuple
+
+import distrax
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+from flax.training.train_state import TrainState
+
+from quadjax.config import TrainConfig
+from quadjax.networks import ActorCritic, example_obs
+
+Obs = dict[str, jax.Array]
+Metrics = dict[str, jax.Array]
+
+#: Per-episode quantities reported as means over the episodes that ended during an update (NaN if none).
+EPISODE_RATE_KEYS = ("success", "collision", "timeout", "diverged", "below_min_reward")
+EPISODE_MEAN_KEYS = ("episode_return", "episode_length", "ape_m", "progression")
+
+
+# ---------------------------------------------------------------------------------------------------------
+# network and policy
+# ---------------------------------------------------------------------------------------------------------
+def make_network(config: TrainConfig, action_dim: int = 2) -> ActorCritic:
+    """The actor-critic of thesis 3.3.3 with the widths/layers of ``config``."""
+    return ActorCritic(
+        conv_features=config.conv_features,
+        kernel_size=config.conv_kernel,
+        stride=config.conv_stride,
+        wrap_elevation=config.wrap_elevation,
+        encoder_features=config.encoder_features,
+        share_encoder=config.share_encoder,
+        actor_hidden=config.actor_hidden,
+        critic_hidden=config.critic_hidden,
+        activation=config.activation,
+        action_dim=action_dim,
+        log_std_init=config.log_std_init,
+    )
+
+
+def distribution(mean: jax.Array, log_std: jax.Array) -> distrax.MultivariateNormalDiag:
+    """Diagonal Gaussian policy with state-independent standard deviation exp(log_std)."""
+    return distrax.MultivariateNormalDiag(mean, jnp.broadcast_to(jnp.exp(log_std), mean.shape))
+
+
+# ---------------------------------------------------------------------------------------------------------
+# observation normalisation
+# ---------------------------------------------------------------------------------------------------------
+@struct.dataclass
+class ObsNorm:
+    """Running mean and (population) variance of each observation entry, over ``count`` samples."""
+
+    mean: Obs
+    var: Obs
+    count: jax.Array  # float32 (); starts at 1e-4 like Stable-Baselines3's RunningMeanStd
+
+
+def obs_norm_init(shapes: dict[str, tuple[int, ...]] | None = None) -> ObsNorm:
+    obs = example_obs() if shapes is None else {k: jnp.zeros(s, jnp.float32) for k, s in shapes.items()}
+    return ObsNorm(
+        mean={k: jnp.zeros_like(v) for k, v in obs.items()},
+        var={k: jnp.ones_like(v) for k, v in obs.items()},
+        count=jnp.asarray(1e-4, jnp.float32),
+    )
+
+
+def obs_norm_update(norm: ObsNorm, batch: Obs) -> ObsNorm:
+    """Merge a batch (leading axis = samples) into the running statistics (Chan et al. parallel update)."""
+    n = jnp.asarray(jax.tree.leaves(batch)[0].shape[0], jnp.float32)
+    total = norm.count + n
+    mean, var = {}, {}
+    for k, x in batch.items():
+        b_mean = jnp.mean(x, axis=0)
+        b_var = jnp.var(x, axis=0)
+        delta = b_mean - norm.mean[k]
+        mean[k] = norm.mean[k] + delta * (n / total)
+        m2 = norm.var[k] * norm.count + b_var * n + jnp.square(delta) * (norm.count * n / total)
+        var[k] = m2 / total
+    return ObsNorm(mean=mean, var=var, count=total)
+
+
+def normalize_obs(norm: ObsNorm, obs: Obs, mode: str, clip: float) -> Obs:
+    """(x - mean) / sqrt(var + 1e-8), clipped to [-clip, clip], for the entries ``mode`` selects.
+
+    ``mode``: "none", "nav" (navigation values only; the LiDAR closeness is already in [0, 1] and sparse) or
+    "all". Works on any leading batch shape.
+    """
+    keys = {"none": (), "nav": ("nav",), "all": tuple(obs)}[mode]
+    return {
+        k: jnp.clip((x - norm.mean[k]) / jnp.sqrt(norm.var[k] + 1e-8), -clip, clip) if k in keys else x
+        for k, x in obs.items()
+    }
+
+
+def make_policy_apply(config: TrainConfig) -> Callable[..., jax.Array]:
+    """``policy_apply(params, obs_norm, obs, key=None, deterministic=True) -> action in [-1, 1]``.
+
+    Pure and jittable; ``obs`` may carry any leading batch shape. Deterministic actions are the Gaussian's
+    mean; stochastic ones need ``key``. This is what evaluation uses with `quadjax.checkpoint.load_policy`.
+    """
+    network = make_network(config)
+
+    def policy_apply(params, obs_norm: ObsNorm, obs: Obs, key: jax.Array | None = None,
+                     deterministic: bool = True) -> jax.Array:
+        mean, log_std, _ = network.apply(params, normalize_obs(obs_norm, obs, config.obs_norm, config.obs_clip))
+        if deterministic:
+            action = mean
+        else:
+            if key is None:
+                raise ValueError("policy_apply: a key is needed for stochastic actions")
+            action = distribution(mean, log_std).sample(seed=key)
+        return jnp.clip(action, -1.0, 1.0)
+
+    return policy_apply
+
+
+# ---------------------------------------------------------------------------------------------------------
+# GAE and the PPO loss (pure functions of arrays, tested against NumPy references)
+# ---------------------------------------------------------------------------------------------------------
+def compute_gae(
+    rewards: jax.Array,
+    values: jax.Array,
+    next_values: jax.Array,
+    terminated: jax.Array,
+    done: jax.Array,
+    gamma: float,
+    gae_lambda: float,
+) -> tuple[jax.Array, jax.Array]:
+    """Generalized advantage estimates and value targets, time-major ``(T, ...)`` arrays.
+
+    ``next_values[t]`` is the value of the observation that *followed action t in the same episode*: V(o_{t+1})
+    normally, V(final observation) when the episode ended at t. ``terminated[t]``: the episode ended in a
+    terminal state (no bootstrap); ``done[t]`` = terminated or truncated (the advantage recursion stops)::
+
+        delta_t = r_t + gamma (1 - terminated_t) next_values_t - values_t
+        A_t     = delta_t + gamma lambda (1 - done_t) A_{t+1}
+    """
+    not_term = 1.0 - terminated.astype(values.dtype)
+    not_done = 1.0 - done.astype(values.dtype)
+    deltas = rewards + gamma * not_term * next_values - values
+
+    def backward(adv_next, xs):
+        delta, nd = xs
+        adv = delta + gamma * gae_lambda * nd * adv_next
+        return adv, adv
+
+    _, advantages = jax.lax.scan(backward, jnp.zeros_like(values[0]), (deltas, not_done), reverse=True)
+    return advantages, advantages + values
+
+
+class LossTerms(NamedTuple):
+    total: jax.Array
+    policy: jax.Array
+    value: jax.Array
+    entropy: jax.Array
+    approx_kl: jax.Array
+    clip_fraction: jax.Array
+
+
+def ppo_loss_terms(
+    log_prob: jax.Array,
+    old_log_prob: jax.Array,
+    advantages: jax.Array,
+    value: jax.Array,
+    old_value: jax.Array,
+    returns: jax.Array,
+    entropy: jax.Array,
+    *,
+    clip_eps: float,
+    vf_coef: float,
+    ent_coef: float,
+    clip_value_loss: bool = False,
+    value_clip_eps: float = 0.2,
+    normalize_advantages: bool = True,
+) -> LossTerms:
+    """The PPO objective of a minibatch, as Stable-Baselines3 computes it.
+
+    policy  = -mean(min(rho A, clip(rho, 1 - eps, 1 + eps) A)), rho = exp(log_prob - old_log_prob) (eq 2.39)
+    value   = mean((V - R)^2), or mean(max((V - R)^2, (V_old + clip(V - V_old, +-eps_v) - R)^2)) if clipped
+    total   = policy + vf_coef value - ent_coef mean(entropy)
+    A is normalised to zero mean and unit (sample, ddof=0) standard deviation first if asked.
+    """
+    if normalize_advantages:
+        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    log_ratio = log_prob - old_log_prob
+    ratio = jnp.exp(log_ratio)
+    surrogate = jnp.minimum(ratio * advantages, jnp.clip(ratio, 1.0 - clip_eps, 1.0 + clip_eps) * advantages)
+    policy_loss = -jnp.mean(surrogate)
+    value_error = jnp.square(value - returns)
+    if clip_value_loss:
+        clipped = old_value + jnp.clip(value - old_value, -value_clip_eps, value_clip_eps)
+        value_error = jnp.maximum(value_error, jnp.square(clipped - returns))
+    value_loss = jnp.mean(value_error)
+    mean_entropy = jnp.mean(entropy)
+    total = policy_loss + vf_coef * value_loss - ent_coef * mean_entropy
+    return LossTerms(
+        total=total,
+        policy=policy_loss,
+        value=value_loss,
+        entropy=mean_entropy,
+        approx_kl=jnp.mean((ratio - 1.0) - log_ratio),  # the low-variance estimator k3
+        clip_fraction=jnp.mean((jnp.abs(ratio - 1.0) > clip_eps).astype(jnp.float32)),
+    )
+
+
+# ---------------------------------------------------------------------------------------------------------
+# training program
+# ---------------------------------------------------------------------------------------------------------
+class Transition(NamedTuple):
+    obs: Obs  # normalised, as the policy saw it
+    action: jax.Array  # unclipped Gaussian sample
+    log_prob: jax.Array
+    value: jax.Array
+    reward: jax.Array
+    terminated: jax.Array
+    done: jax.Array
+    final_value: jax.Array  # V(final observation); used only where done
+
+
+class Batch(NamedTuple):
+    obs: Obs
+    action: jax.Array
+    log_prob: jax.Array
+    value: jax.Array
+    advantage: jax.Array
+    target: jax.Array
+
+
+@struct.dataclass
+class RunnerState:
+    """Everything training needs to continue: the checkpoint is exactly this."""
+
+    train_state: TrainState
+    env_state: Any
+    obs: Obs  # latest raw observation of every environment
+    obs_norm: ObsNorm
+    key: jax.Array  # raw uint32 PRNG key
+    update: jax.Array  # int32, PPO updates done
+
+
+class Trainer(NamedTuple):
+    """The pieces of the training program for one config (see `make_trainer`).
+
+    ``init(key, env_params=None)``, ``update(runner, env_params)`` and ``train(key, env_params=None)`` are
+    pure functions; ``run_updates(runner, n, env_params=None)`` is their jitted chunk and
+    ``compile_updates(runner, n)`` its ahead-of-time compiled form (``fn(runner) -> (runner, metrics)``).
+    Environment parameters are *arguments* of the compiled program, not constants baked into it, so one
+    compiled program serves every scenario with the same array shapes (``env_params=None``: the default).
+    """
+
+    config: TrainConfig
+    env: Any
+    env_params: Any
+    network: ActorCritic
+    init: Callable[..., RunnerState]
+    update: Callable[[RunnerState, Any], tuple[RunnerState, Metrics]]
+    run_updates: Callable[..., tuple[RunnerState, Metrics]]
+    compile_updates: Callable[[RunnerState, int], Callable[[RunnerState], tuple[RunnerState, Metrics]]]
+    train: Callable[..., tuple[RunnerState, Metrics]]
+    num_updates: int
+
+
+WORLD_FILE_SUFFIXES = (".json", ".yaml", ".yml")
+
+
+def make_env(config: TrainConfig):
+    """``quadjax.env.make(config.scenario, **config.env_overrides)`` (validates the overrides).
+
+    ``scenario`` is a scenario name, a ``{name: weight}`` mixture, or the path of a custom world file
+    (JSON/YAML, `quadjax.scenarios.load_world_file`).
+    """
+    import quadjax.env as qenv
+    from quadjax import scenarios as qscen
+
+    scenario = config.scenario
+    if isinstance(scenario, str) and scenario.lower().endswith(WORLD_FILE_SUFFIXES):
+        scenario = qscen.load_world_file(scenario)
+    return qenv.make(scenario, **config.env_overrides)
+
+
+def make_trainer(config: TrainConfig, env: Any = None, env_params: Any = None) -> Trainer:
+    """Build (but do not compile) the training program; ``env`` defaults to `make_env(config)`.
+
+    Any environment with the `quadjax.env` contract works (tests use tiny fake ones). Raises on an invalid
+    config or environment option before anything is traced.
+    """
+    config.validate()
+    env = make_env(config) if env is None else env
+    default_env_params = env.default_params if env_params is None else env_params
+    network = make_network(config, action_dim=2)
+    num_envs, num_steps = config.num_envs, config.num_steps
+    batch_size, num_minibatches = config.batch_size, config.num_minibatches
+    num_updates = config.num_updates
+
+    if config.lr_schedule == "linear":
+        schedule = optax.linear_schedule(
+            config.learning_rate, 0.0, num_updates * config.num_epochs * num_minibatches
+        )
+    else:
+        schedule = optax.constant_schedule(config.learning_rate)
+    tx = optax.chain(
+        optax.clip_by_global_norm(config.max_grad_norm),
+        optax.adam(schedule, eps=config.adam_eps),
+    )
+
+    batch_reset = getattr(env, "batch_reset", None) or jax.vmap(env.reset, in_axes=(0, None))
+    batch_step = getattr(env, "batch_step", None) or jax.vmap(env.step, in_axes=(0, 0, 0, None))
+
+    def norm(obs_norm: ObsNorm, obs: Obs) -> Obs:
+        return normalize_obs(obs_norm, obs, config.obs_norm, config.obs_clip)
+
+    # -----------------------------------------------------------------------------------------------------
+    def init(key: jax.Array, env_params: Any = None) -> RunnerState:
+        env_params = default_env_params if env_params is None else env_params
+        key, k_net, k_env = jax.random.split(key, 3)
+        params = network.init(k_net, example_obs((1,)))
+        train_state = TrainState.create(apply_fn=network.apply, params=params, tx=tx)
+        obs, env_state = batch_reset(jax.random.split(k_env, num_envs), env_params)
+        obs_norm = obs_norm_update(obs_norm_init({k: v.shape[1:] for k, v in obs.items()}), obs)
+        return RunnerState(train_state, env_state, obs, obs_norm, key, jnp.zeros((), jnp.int32))
+
+    # -----------------------------------------------------------------------------------------------------
+    def update(runner: RunnerState, env_params: Any) -> tuple[RunnerState, Metrics]:
+        """One PPO iteration: rollout, GAE, epochs of minibatch updates."""
+        train_state = runner.train_state
+        key, k_rollout, k_epochs = jax.random.split(runner.key, 3)
+
+        # 1. rollout -------------------------------------------------------------------------------------
+        def env_step(carry, step_key):
+            env_state, obs, obs_norm = carry
+            k_action, k_env = jax.random.split(step_key)
+            policy_obs = norm(obs_norm, obs)
+            mean, log_std, value = network.apply(train_state.params, policy_obs)
+            pi = distribution(mean, log_std)
+            action = pi.sample(seed=k_action)
+            log_prob = pi.log_prob(action)
+            obs, env_state, reward, terminated, truncated, info = batch_step(
+                jax.random.split(k_env, num_envs), env_state, jnp.clip(action, -1.0, 1.0), env_params
+            )
+            done = terminated | truncated
+            obs_norm = obs_norm_update(obs_norm, obs)
+            final_value = jax.lax.cond(  # V(final obs) bootstraps truncations; episodes end rarely
+                jnp.any(done),
+                lambda o: network.apply(train_state.params, norm(obs_norm, o))[2],
+                lambda o: jnp.zeros_like(value),
+                info["final_obs"],
+            )
+            transition = Transition(
+                policy_obs, action, log_prob, value, reward * config.reward_scale, terminated, done, final_value
+            )
+            stats = episode_sums(info, done, reward)
+            return (env_state, obs, obs_norm), (transition, stats)
+
+        (env_state, obs, obs_norm), (traj, stats) = jax.lax.scan(
+            env_step, (runner.env_state, runner.obs, runner.obs_norm), jax.random.split(k_rollout, num_steps)
+        )
+
+        # 2. advantages ----------------------------------------------------------------------------------
+        _, _, last_value = network.apply(train_state.params, norm(obs_norm, obs))
+        following = jnp.concatenate([traj.value[1:], last_value[None]], axis=0)
+        next_values = jnp.where(traj.done, traj.final_value, following)
+        advantages, targets = compute_gae(
+            traj.reward, traj.value, next_values, traj.terminated, traj.done, config.gamma, config.gae_lambda
+        )
+
+        # 3. epochs of minibatch updates -----------------------------------------------------------------
+        def loss_fn(params, mb: Batch):
+            mean, log_std, value = network.apply(params, mb.obs)
+            pi = distribution(mean, log_std)
+            terms = ppo_loss_terms(
+                pi.log_prob(mb.action), mb.log_prob, mb.advantage, value, mb.value, mb.target, pi.entropy(),
+                clip_eps=config.clip_eps, vf_coef=config.vf_coef, ent_coef=config.ent_coef,
+                clip_value_loss=config.clip_value_loss, value_clip_eps=config.value_clip_eps,
+                normalize_advantages=config.normalize_advantages,
+            )
+            return terms.total, terms
+
+        def minibatch_step(train_state: TrainState, mb: Batch):
+            grads, terms = jax.grad(loss_fn, has_aux=True)(train_state.params, mb)
+            grad_norm = optax.tree.norm(grads)
+            return train_state.apply_gradients(grads=grads), (terms, grad_norm)
+
+        flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets)
+        flat = jax.tree.map(lambda x: x.reshape((batch_size, *x.shape[2:])), flat)
+
+        def epoch(train_state: TrainState, epoch_key):
+            order = jax.random.permutation(epoch_key, batch_size)
+            shuffled = jax.tree.map(
+                lambda x: jnp.take(x, order, axis=0).reshape((num_minibatches, -1, *x.shape[1:])), flat
+            )
+            return jax.lax.scan(minibatch_step, train_state, shuffled)
+
+        learning_rate = schedule(train_state.step)
+        train_state, (terms, grad_norm) = jax.lax.scan(
+            epoch, train_state, jax.random.split(k_epochs, config.num_epochs)
+        )
+
+        # metrics -----------------------------------------------------------------------------------------
+        metrics = episode_metrics(jax.tree.map(jnp.sum, stats))
+        metrics.update({f"loss_{k}": jnp.mean(v) for k, v in terms._asdict().items()})
+        residual_var = jnp.var(targets - traj.value)
+        metrics.update(
+            reward_mean=jnp.mean(traj.reward),
+            value_mean=jnp.mean(traj.value),
+            explained_variance=1.0 - residual_var / jnp.maximum(jnp.var(targets), 1e-8),
+            grad_norm=jnp.mean(grad_norm),
+            learning_rate=jnp.asarray(learning_rate, jnp.float32),
+            action_std=jnp.mean(jnp.exp(train_state.params["params"]["log_std"])),
+            update=runner.update + 1,
+        )
+        runner = RunnerState(train_state, env_state, obs, obs_norm, key, runner.update + 1)
+        return runner, metrics
+
+    # -----------------------------------------------------------------------------------------------------
+    @partial(jax.jit, static_argnums=2)
+    def _run_updates(runner: RunnerState, env_params: Any, n: int) -> tuple[RunnerState, Metrics]:
+        return jax.lax.scan(lambda r, _: update(r, env_params), runner, None, length=n)
+
+    def run_updates(runner: RunnerState, n: int, env_params: Any = None) -> tuple[RunnerState, Metrics]:
+        """``n`` updates in one compiled call; metrics are stacked arrays of shape (n,)."""
+        return _run_updates(runner, default_env_params if env_params is None else env_params, n)
+
+    def compile_updates(runner: RunnerState, n: int, env_params: Any = None):
+        """Compile `run_updates` for ``n`` updates now; returns ``fn(runner) -> (runner, metrics)``."""
+        env_params = default_env_params if env_params is None else env_params
+        compiled = _run_updates.lower(runner, env_params, n).compile()
+        return lambda r: compiled(r, env_params)
+
+    def train(key: jax.Array, env_params: Any = None) -> tuple[RunnerState, Metrics]:
+        """The whole run, pure in ``key`` (jit/vmap it); metrics have shape (num_updates,)."""
+        env_params = default_env_params if env_params is None else env_params
+        return jax.lax.scan(lambda r, _: update(r, env_params), init(key, env_params), None, length=num_updates)
+
+    return Trainer(config, env, default_env_params, network, init, update, run_updates, compile_updates, train,
+                   num_updates)
+
+
+def make_train(config: TrainConfig, env: Any = None) -> Callable[[jax.Array], tuple[RunnerState, Metrics]]:
+    """PureJaxRL's entry point: ``train = jax.jit(make_train(config)); runner, metrics = train(key)``."""
+    return make_trainer(config, env).train
+
+
+def seed_key(seed: int) -> jax.Array:
+    """The raw uint32 PRNG key for a config seed (raw keys serialise into checkpoints as plain arrays)."""
+    return jax.random.PRNGKey(seed)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# episode statistics (sums inside the scan, means on the way out)
+# ---------------------------------------------------------------------------------------------------------
+def episode_sums(info: dict[str, jax.Array], done: jax.Array, reward: jax.Array) -> dict[str, jax.Array]:
+    """Per-step sums over environments of the quantities of episodes that ended at this step."""
+    d = done.astype(jnp.float32)
+    sums = {"episodes": jnp.sum(d)}
+    for k in EPISODE_RATE_KEYS + EPISODE_MEAN_KEYS:
+        if k in info:
+            sums[k] = jnp.sum(d * info[k].astype(jnp.float32))
+    return sums
+
+
+def episode_metrics(sums: dict[str, jax.Array]) -> dict[str, jax.Array]:
+    """Means over finished episodes (NaN where no episode ended); rates are named ``<key>_rate``."""
+    n = sums["episodes"]
+    out = {"episodes": n}
+    for k, v in sums.items():
+        if k == "episodes":
+            continue
+        name = f"{k}_rate" if k in EPISODE_RATE_KEYS else k
+        out[name] = jnp.where(n > 0, v / jnp.maximum(n, 1.0), jnp.nan)
+    return out

@@ -1,0 +1,325 @@
+"""PPO pieces (quadjax.ppo): GAE, loss terms, observation normalisation, and the training program on tiny
+fake environments with the `quadjax.env` contract (fast to compile; the real environment is in test_train)."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from flax import struct
+
+from quadjax import ppo
+from quadjax.config import TrainConfig
+
+
+# ---------------------------------------------------------------------------------------------------------
+# GAE
+# ---------------------------------------------------------------------------------------------------------
+def numpy_gae(rewards, values, next_obs_values, final_values, terminated, truncated, gamma, lam):
+    """Reference GAE, one environment and one step at a time, written from the definitions.
+
+    At step t the return continues from the observation after action t in the same episode: o_{t+1}, or the
+    final observation when the episode ended (truncated), or nothing (terminated).
+    """
+    T, N = rewards.shape
+    adv = np.zeros((T, N))
+    for n in range(N):
+        running = 0.0
+        for t in reversed(range(T)):
+            if terminated[t, n]:
+                bootstrap = 0.0
+            elif truncated[t, n]:
+                bootstrap = final_values[t, n]
+            else:
+                bootstrap = next_obs_values[t, n]
+            delta = rewards[t, n] + gamma * bootstrap - values[t, n]
+            episode_goes_on = not (terminated[t, n] or truncated[t, n])
+            running = delta + gamma * lam * (running if episode_goes_on else 0.0)
+            adv[t, n] = running
+    return adv, adv + values
+
+
+def test_gae_matches_numpy_reference_with_terminations_and_truncations():
+    rng = np.random.default_rng(0)
+    T, N, gamma, lam = 40, 5, 0.97, 0.9
+    rewards = rng.normal(size=(T, N)).astype(np.float32)
+    values = rng.normal(size=(T, N)).astype(np.float32)
+    last_value = rng.normal(size=(N,)).astype(np.float32)
+    final_values = rng.normal(size=(T, N)).astype(np.float32) * 5
+    terminated = rng.random((T, N)) < 0.08
+    truncated = (rng.random((T, N)) < 0.08) & ~terminated
+    terminated[3, 0] = truncated[3, 0] = True  # both at once: termination wins (no bootstrap)
+    truncated[T - 1, 1], terminated[T - 1, 1] = True, False  # truncation on the last step of the rollout
+    assert terminated.sum() > 3 and truncated.sum() > 3
+    next_obs_values = np.concatenate([values[1:], last_value[None]], axis=0)
+
+    ref_adv, ref_ret = numpy_gae(rewards, values, next_obs_values, final_values, terminated, truncated, gamma, lam)
+    done = terminated | truncated
+    next_values = np.where(done, final_values, next_obs_values)  # what the trainer builds
+    adv, ret = ppo.compute_gae(
+        jnp.asarray(rewards), jnp.asarray(values), jnp.asarray(next_values), jnp.asarray(terminated),
+        jnp.asarray(done), gamma, lam,
+    )
+    np.testing.assert_allclose(np.asarray(adv), ref_adv, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(np.asarray(ret), ref_ret, rtol=1e-5, atol=1e-5)
+
+
+def test_gae_bootstraps_truncation_but_not_termination():
+    gamma = 0.9
+    r = jnp.asarray([[1.0, 1.0]])
+    v = jnp.asarray([[0.5, 0.5]])
+    next_v = jnp.asarray([[10.0, 10.0]])  # V(final obs)
+    terminated = jnp.asarray([[True, False]])
+    done = jnp.asarray([[True, True]])  # env 0 terminated, env 1 truncated
+    adv, _ = ppo.compute_gae(r, v, next_v, terminated, done, gamma, 0.95)
+    np.testing.assert_allclose(np.asarray(adv[0]), [1.0 - 0.5, 1.0 + 0.9 * 10.0 - 0.5], rtol=1e-6)
+
+
+def test_gae_lambda_one_gives_discounted_returns():
+    T = 6
+    r = jnp.arange(1.0, T + 1)[:, None]
+    v = jnp.zeros((T, 1))
+    no = jnp.zeros((T, 1), bool)
+    _, ret = ppo.compute_gae(r, v, jnp.zeros((T, 1)), no, no, 0.5, 1.0)
+    expected = [sum(0.5**k * (t + k + 1) for k in range(T - t)) for t in range(T)]
+    np.testing.assert_allclose(np.asarray(ret[:, 0]), expected, rtol=1e-6)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# loss
+# ---------------------------------------------------------------------------------------------------------
+def test_loss_terms_against_hand_computed_values():
+    # ratios e^{log 1.5}, e^{log 0.5}, 1.1, 0.9 with advantages +1, -2, +3, -1 (not normalised)
+    ratio = np.array([1.5, 0.5, 1.1, 0.9])
+    old = np.zeros(4)
+    new = np.log(ratio)
+    adv = np.array([1.0, -2.0, 3.0, -1.0])
+    # min(rA, clip(r)A): 1.5*1 vs 1.2*1 -> 1.2 ; 0.5*-2=-1 vs 0.8*-2=-1.6 -> -1.6 ; 3.3 ; -0.9
+    policy = -np.mean([1.2, -1.6, 3.3, -0.9])
+    value, old_value, returns = np.array([1.0, 2.0, 0.0, 5.0]), np.array([0.0, 2.5, 0.5, 4.0]), np.ones(4)
+    value_loss = np.mean((value - returns) ** 2)  # (0, 1, 1, 16) -> 4.5
+    assert value_loss == 4.5
+    entropy = np.array([2.0, 2.0, 2.0, 2.0])
+    t = ppo.ppo_loss_terms(
+        jnp.asarray(new), jnp.asarray(old), jnp.asarray(adv), jnp.asarray(value), jnp.asarray(old_value),
+        jnp.asarray(returns), jnp.asarray(entropy),
+        clip_eps=0.2, vf_coef=0.5, ent_coef=0.01, normalize_advantages=False,
+    )
+    np.testing.assert_allclose(float(t.policy), policy, rtol=1e-6)
+    np.testing.assert_allclose(float(t.value), value_loss, rtol=1e-6)
+    np.testing.assert_allclose(float(t.entropy), 2.0, rtol=1e-6)
+    np.testing.assert_allclose(float(t.total), policy + 0.5 * 4.5 - 0.01 * 2.0, rtol=1e-6)
+    np.testing.assert_allclose(float(t.clip_fraction), 0.5)  # 1.5 and 0.5 are outside [0.8, 1.2]
+    np.testing.assert_allclose(float(t.approx_kl), np.mean(ratio - 1 - np.log(ratio)), rtol=1e-5)
+
+    # value clipping (eps 0.2): clipped predictions 0.2, 2.3, 0.2, 4.2 -> errors 0.64, 1.69, 0.64, 10.24
+    clipped = ppo.ppo_loss_terms(
+        jnp.asarray(new), jnp.asarray(old), jnp.asarray(adv), jnp.asarray(value), jnp.asarray(old_value),
+        jnp.asarray(returns), jnp.asarray(entropy),
+        clip_eps=0.2, vf_coef=0.5, ent_coef=0.01, clip_value_loss=True, value_clip_eps=0.2,
+        normalize_advantages=False,
+    )
+    np.testing.assert_allclose(float(clipped.value), np.mean([0.64, 1.69, 1.0, 16.0]), rtol=1e-5)
+
+    # advantage normalisation: zero mean, unit (population) std before the surrogate
+    normed = ppo.ppo_loss_terms(
+        jnp.asarray(new), jnp.asarray(old), jnp.asarray(adv), jnp.asarray(value), jnp.asarray(old_value),
+        jnp.asarray(returns), jnp.asarray(entropy), clip_eps=0.2, vf_coef=0.5, ent_coef=0.01,
+    )
+    a = (adv - adv.mean()) / (adv.std() + 1e-8)
+    expected = -np.mean(np.minimum(ratio * a, np.clip(ratio, 0.8, 1.2) * a))
+    np.testing.assert_allclose(float(normed.policy), expected, rtol=1e-5)
+
+
+def test_gaussian_log_prob_and_entropy():
+    mean, log_std = jnp.asarray([[0.2, -0.1]]), jnp.asarray([0.3, -0.5])
+    pi = ppo.distribution(mean, log_std)
+    a = jnp.asarray([[1.5, -2.0]])  # outside [-1, 1]: the log-prob is of the unclipped sample
+    std = np.exp([0.3, -0.5])
+    ref = np.sum(-0.5 * ((np.array([1.5, -2.0]) - [0.2, -0.1]) / std) ** 2 - np.log(std) - 0.5 * np.log(2 * np.pi))
+    np.testing.assert_allclose(float(pi.log_prob(a)[0]), ref, rtol=1e-5)
+    np.testing.assert_allclose(float(pi.entropy()[0]), np.sum(0.5 + 0.5 * np.log(2 * np.pi) + np.log(std)), rtol=1e-5)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# observation normalisation
+# ---------------------------------------------------------------------------------------------------------
+def test_running_statistics_merge_batches_exactly():
+    rng = np.random.default_rng(1)
+    batches = [rng.normal(3.0, 2.0, size=(n, 12)).astype(np.float32) for n in (7, 1, 30, 5)]
+    norm = ppo.obs_norm_init({"nav": (12,)})
+    for b in batches:
+        norm = ppo.obs_norm_update(norm, {"nav": jnp.asarray(b)})
+    everything = np.concatenate(batches)
+    np.testing.assert_allclose(np.asarray(norm.mean["nav"]), everything.mean(0), rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(np.asarray(norm.var["nav"]), everything.var(0), rtol=1e-3)
+    np.testing.assert_allclose(float(norm.count), len(everything) + 1e-4, rtol=1e-6)
+
+
+def test_normalize_obs_modes_and_clip():
+    norm = ppo.ObsNorm(
+        mean={"lidar": jnp.full((15, 15), 0.5), "nav": jnp.ones(12)},
+        var={"lidar": jnp.full((15, 15), 0.25), "nav": jnp.full(12, 4.0)},
+        count=jnp.asarray(10.0),
+    )
+    obs = {"lidar": jnp.ones((3, 15, 15)), "nav": jnp.full((3, 12), 100.0)}
+    nav_only = ppo.normalize_obs(norm, obs, "nav", 10.0)
+    np.testing.assert_array_equal(np.asarray(nav_only["lidar"]), 1.0)
+    np.testing.assert_allclose(np.asarray(nav_only["nav"]), 10.0)  # (100 - 1) / 2 clipped to 10
+    every = ppo.normalize_obs(norm, obs, "all", 10.0)
+    np.testing.assert_allclose(np.asarray(every["lidar"]), 1.0, rtol=1e-6)  # (1 - 0.5) / 0.5
+    none = ppo.normalize_obs(norm, obs, "none", 10.0)
+    np.testing.assert_array_equal(np.asarray(none["nav"]), 100.0)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# fake environments with the quadjax.env contract
+# ---------------------------------------------------------------------------------------------------------
+@struct.dataclass
+class FakeParams:
+    episode_length: int = 8
+
+
+@struct.dataclass
+class FakeState:
+    target: jax.Array  # (2,)
+    t: jax.Array
+    ret: jax.Array
+
+
+class TargetEnv:
+    """Reach a random target action: reward 1 - |clip(a) - target|_1, the target is in the observation.
+
+    Episodes are cut off (truncated) after ``episode_length`` steps; an action within 0.05 of the target
+    ends the episode as a success (terminated). Same API and info keys as `quadjax.env.QuadEnv`.
+    """
+
+    num_sim_substeps = 10
+
+    def __init__(self, episode_length: int = 8):
+        self.default_params = FakeParams(episode_length)
+
+    def _obs(self, state):
+        nav = jnp.zeros(12).at[:2].set(state.target)
+        return {"lidar": jnp.zeros((15, 15)), "nav": nav}
+
+    def reset(self, key, params):
+        state = FakeState(jax.random.uniform(key, (2,), minval=-0.8, maxval=0.8), jnp.zeros((), jnp.int32),
+                          jnp.zeros(()))
+        return self._obs(state), state
+
+    def step(self, key, state, action, params):
+        err = jnp.sum(jnp.abs(jnp.clip(action, -1, 1) - state.target))
+        reward = 1.0 - err
+        t = state.t + 1
+        success = err < 0.05
+        terminated = success
+        truncated = ~terminated & (t >= params.episode_length)
+        done = terminated | truncated
+        ret = state.ret + reward
+        stepped = FakeState(state.target, t, ret)
+        final_obs = self._obs(stepped)
+        obs_reset, state_reset = self.reset(key, params)
+        state = jax.tree.map(lambda a, b: jnp.where(done, a, b), state_reset, stepped)
+        obs = jax.tree.map(lambda a, b: jnp.where(done, a, b), obs_reset, final_obs)
+        info = {
+            "success": success, "collision": jnp.zeros((), bool), "timeout": truncated, "done": done,
+            "progression": jnp.float32(1.0), "ape_m": jnp.sqrt(err), "episode_return": ret,
+            "episode_length": t, "final_obs": final_obs,
+        }
+        return obs, state, reward, terminated, truncated, info
+
+
+class ConstantRewardEnv(TargetEnv):
+    """Reward 1 per step, episodes only ever truncated: V = 1 / (1 - gamma) if truncation bootstraps.
+
+    An action outside [-1, 1] would cost -100: the trainer must clip what it sends to the environment.
+    """
+
+    def step(self, key, state, action, params):
+        obs, state, _, _, _, info = super().step(key, state, action, params)
+        truncated = info["episode_length"] >= params.episode_length
+        info = {**info, "success": jnp.zeros((), bool), "timeout": truncated, "done": truncated}
+        reward = jnp.where(jnp.all(jnp.abs(action) <= 1.0), 1.0, -100.0)
+        return obs, state, reward, jnp.zeros((), bool), truncated, info
+
+
+TINY = dict(num_envs=8, num_steps=16, num_epochs=2, num_minibatches=2, conv_features=(1,),
+            actor_hidden=(32, 32), critic_hidden=(32, 32), encoder_features=8, checkpoint_every=0)
+LEARN = TrainConfig(**TINY, total_steps=8 * 16 * 80, learning_rate=3e-3, ent_coef=0.0)
+
+
+@pytest.fixture(scope="module")
+def target_run():
+    """One compiled 80-update run on the target task, shared by several tests."""
+    trainer = ppo.make_trainer(LEARN, env=TargetEnv())
+    runner, metrics = jax.jit(trainer.train)(ppo.seed_key(0))
+    return trainer, runner, {k: np.asarray(v) for k, v in metrics.items()}
+
+
+def test_fake_env_learning_reaches_the_target(target_run):
+    """The policy mean must move to a state-dependent target (not just shrink its std)."""
+    _, runner, metrics = target_run
+    reward = metrics["reward_mean"]
+    # the first rollout is the untrained policy's: clipped N(0, 1) actions, expected reward about -0.35
+    assert reward[0] < 0.0, reward[0]
+    assert reward[-5:].mean() > reward[0] + 0.5, reward[-5:]
+    targets = jax.random.uniform(jax.random.PRNGKey(9), (64, 2), minval=-0.8, maxval=0.8)
+    obs = {"lidar": jnp.zeros((64, 15, 15)), "nav": jnp.zeros((64, 12)).at[:, :2].set(targets)}
+    policy_apply = ppo.make_policy_apply(LEARN)
+    action = policy_apply(runner.train_state.params, runner.obs_norm, obs, deterministic=True)
+    # the untrained mean action is ~0, an error of E|target| = 0.4 per coordinate
+    assert float(jnp.mean(jnp.abs(action - targets))) < 0.2
+    stochastic = policy_apply(runner.train_state.params, runner.obs_norm, obs, jax.random.PRNGKey(0), False)
+    assert stochastic.shape == (64, 2) and not np.allclose(np.asarray(stochastic), np.asarray(action))
+
+
+def test_metrics_shapes_finiteness_and_counters(target_run):
+    trainer, runner, m = target_run
+    n = trainer.num_updates
+    assert n == 80 and int(runner.update) == n
+    for k, v in m.items():
+        assert v.shape == (n,), k
+    for k in ("loss_total", "loss_value", "loss_policy", "loss_entropy", "loss_approx_kl", "grad_norm",
+              "reward_mean", "explained_variance", "episodes", "episode_return", "success_rate"):
+        assert np.all(np.isfinite(m[k])), k
+    np.testing.assert_array_equal(m["update"], np.arange(1, n + 1))
+    np.testing.assert_allclose(m["learning_rate"], LEARN.learning_rate, rtol=1e-6)  # constant schedule
+    assert np.all(m["episodes"] >= 8)  # 8 envs x 16 steps, episodes of at most 8 steps
+    assert int(runner.train_state.step) == n * LEARN.num_epochs * LEARN.num_minibatches
+
+
+def test_chunked_updates_are_bit_identical_to_one_train_call(target_run):
+    trainer, _, whole = target_run
+    runner = jax.jit(trainer.init)(ppo.seed_key(0))
+    chunks = []
+    for _ in range(3):
+        runner, metrics = trainer.run_updates(runner, 1)
+        chunks.append(metrics)
+    for k in whole:
+        joined = np.concatenate([np.asarray(c[k]) for c in chunks])
+        np.testing.assert_array_equal(joined, whole[k][:3], err_msg=k)
+
+
+def test_value_bootstraps_through_truncations_and_vmaps_over_seeds():
+    """Constant reward 1, truncation after 24 steps, gamma 0.9: with bootstrapping V = 10 everywhere;
+    treating truncation as termination would give (1 - 0.9^(24 - t)) / 0.1, about 6.5 on average.
+
+    Also: ``train`` is a pure function of the key (vmapped over two seeds); the rollout of 16 steps has no
+    finished episode in the first update (NaN episode metrics); actions are clipped before the env (an
+    unclipped one would cost -100, and log_std_init = 1 makes them common); the linear LR schedule."""
+    config = TrainConfig(**TINY, total_steps=8 * 16 * 60, learning_rate=3e-3, gamma=0.9, obs_norm="none",
+                         log_std_init=1.0, lr_schedule="linear")
+    train = ppo.make_train(config, env=ConstantRewardEnv(episode_length=24))
+    _, metrics = jax.jit(jax.vmap(train))(jnp.stack([ppo.seed_key(1), ppo.seed_key(2)]))
+    m = {k: np.asarray(v) for k, v in metrics.items()}
+    assert m["value_mean"].shape == (2, 60)
+    assert np.all((8.5 < m["value_mean"][:, -1]) & (m["value_mean"][:, -1] < 11.0)), m["value_mean"][:, -1]
+    assert not np.array_equal(m["loss_total"][0], m["loss_total"][1])  # different seeds, different runs
+    np.testing.assert_array_equal(m["reward_mean"], 1.0)  # never an unclipped action
+    assert np.all(m["episodes"][:, 0] == 0) and np.all(np.isnan(m["episode_return"][:, 0]))
+    assert np.all(m["episodes"][:, 1] == 8) and np.all(m["timeout_rate"][:, 1] == 1.0)
+    grad_steps = config.num_epochs * config.num_minibatches
+    expected_lr = 3e-3 * (1 - np.arange(60) * grad_steps / (60 * grad_steps))
+    np.testing.assert_allclose(m["learning_rate"][0], expected_lr, rtol=1e-5, atol=1e-9)
