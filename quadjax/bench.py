@@ -28,25 +28,86 @@ def main(argv: list[str] | None = None) -> int:
             s.add_argument("--per-env-reset", action="store_true", help="time vmap(step) instead of batch_step")
         if name == "train":
             s.add_argument("--config", default=None, help="YAML config (default: configs/default.yaml)")
-            s.add_argument("--updates", type=int, default=2, help="timed PPO updates")
+            s.add_argument("--num-steps", type=int, default=None, help="rollout steps per env (default: config's)")
+            s.add_argument("--scenario", default=None, help="scenario (default: config's)")
+            s.add_argument("--updates", type=int, default=2, help="timed PPO updates (after one warm-up update)")
     args = p.parse_args(argv)
     if args.num_envs < 1:
         p.error(f"--num-envs {args.num_envs}: must be >= 1")
 
-    from quadjax import benchmark
+    from quadjax import benchmark  # noqa: F401  (sim/env measurements)
 
     if args.what == "sim":
         res = benchmark.bench_sim(args.num_envs, args.scenario, args.agent_steps)
     elif args.what == "env":
         res = benchmark.bench_env(args.num_envs, args.scenario, args.agent_steps, batched_reset=not args.per_env_reset)
     else:
-        res = benchmark.bench_train(args.num_envs, config_file=args.config, updates=args.updates)
+        res = bench_train(args.num_envs, args.config, args.updates, args.num_steps, args.scenario)
     if args.json:
         print(json.dumps(res))
     else:
         for k, v in res.items():
             print(f"{k:>20}: {v:,.1f}" if isinstance(v, float) else f"{k:>20}: {v}")
     return 0
+
+
+def bench_train(
+    num_envs: int,
+    config_file: str | None = None,
+    updates: int = 2,
+    num_steps: int | None = None,
+    scenario: str | None = None,
+) -> dict:
+    """Full PPO iterations (rollout + GAE + epochs of minibatch updates) of the training program.
+
+    The config is ``config_file`` (default configs/default.yaml) with ``num_envs`` (and optionally
+    ``num_steps`` / ``scenario``) replaced. ``compile_s`` is the XLA compilation of one update (the program
+    train.py calls; ``init_s`` covers building the initial runner state); after one warm-up update,
+    ``updates`` updates are timed.
+    """
+    import time
+    from pathlib import Path
+
+    import jax
+
+    from quadjax import ppo
+    from quadjax.config import TrainConfig, default_config_path, load_yaml
+
+    path = Path(config_file) if config_file else default_config_path()
+    config = load_yaml(path) if path else TrainConfig()
+    changes: dict = {"num_envs": num_envs}
+    if num_steps is not None:
+        changes["num_steps"] = num_steps
+    if scenario is not None:
+        changes["scenario"] = scenario
+    steps = changes.get("num_steps", config.num_steps)
+    changes["total_steps"] = max(config.total_steps, num_envs * steps)
+    config = config.replace(**changes)
+    trainer = ppo.make_trainer(config)
+    t0 = time.perf_counter()
+    runner = jax.block_until_ready(jax.jit(trainer.init)(ppo.seed_key(config.seed), trainer.env_params))
+    init_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    step = trainer.compile_updates(runner, 1)
+    compile_s = time.perf_counter() - t0
+    runner, _ = jax.block_until_ready(step(runner))  # warm-up
+    t0 = time.perf_counter()
+    for _ in range(updates):
+        runner, metrics = step(runner)
+    jax.block_until_ready(metrics)
+    dt = time.perf_counter() - t0
+    agent_steps = updates * config.batch_size
+    d = jax.devices()[0]
+    return {
+        "agent_steps_per_s": agent_steps / dt,
+        "sim_steps_per_s": agent_steps * getattr(trainer.env, "num_sim_substeps", 1) / dt,
+        "num_envs": num_envs,
+        "num_steps": config.num_steps,
+        "scenario": config.scenario,
+        "compile_s": compile_s,
+        "init_s": init_s,
+        "device": f"{d.platform}:{getattr(d, 'device_kind', '')}".rstrip(":"),
+    }
 
 
 if __name__ == "__main__":
