@@ -193,6 +193,7 @@ class QuadEnv:
             path, state.offset, state.u_path, state.u_follow, action, params.lookahead_m, params.action_scale_m
         )
         r_ca = qreward.collision_avoidance(state.lidar, params.reward)
+        time_limit = jnp.round(world.time_limit_scale * params.max_sim_steps).astype(jnp.int32)
 
         def alt(s):
             return qaction.evaluate_alternative(path, offset, s)
@@ -229,7 +230,7 @@ class QuadEnv:
                 "success": acc["success"] | (alive & success & ~crashed),
             }
             sim_step = sim_step + alive.astype(jnp.int32)
-            alive = alive & ~(crashed | success) & (sim_step < params.max_sim_steps)
+            alive = alive & ~(crashed | success) & (sim_step < time_limit)
             return (quad, memory, u_path, u_follow, sim_step, alive, acc), None
 
         false = jnp.zeros((), bool)
@@ -248,7 +249,7 @@ class QuadEnv:
         episode_return = state.episode_return + reward
         below_min = episode_return < params.reward.r_min
         terminated = acc["success"] | acc["collision"] | acc["diverged"] | below_min
-        truncated = ~terminated & (sim_step >= params.max_sim_steps)
+        truncated = ~terminated & (sim_step >= time_limit)
         new_state = EnvState(
             world=world,
             quad=quad,

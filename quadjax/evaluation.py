@@ -56,7 +56,8 @@ def make_episode_runner(env: QuadEnv, policy: PolicyFn, num_episodes: int, max_a
     def run(key: jax.Array, params: EnvParams) -> dict[str, jax.Array]:
         limit = max_agent_steps
         if limit is None:
-            limit = params.max_sim_steps // params.sim_substeps + 1
+            longest = jnp.ceil(params.max_sim_steps * jnp.max(params.scenarios.time_limit_scale)).astype(jnp.int32)
+            limit = longest // params.sim_substeps + 1
         k_reset, k_loop = jax.random.split(key)
         obs, state = reset(jax.random.split(k_reset, num_episodes), params)
         outcomes = {k: jnp.zeros((num_episodes,), jnp.float32) for k in OUTCOME_KEYS}

@@ -119,7 +119,8 @@ def plot_world_top(traj: Trajectory, episodes: list[int], title: str, ax=None):
 
 def _max_steps(env: QuadEnv) -> int:
     p = env.default_params
-    return int(p.max_sim_steps) // p.sim_substeps + 1
+    longest = int(np.ceil(int(p.max_sim_steps) * float(np.max(np.asarray(p.scenarios.time_limit_scale)))))
+    return longest // p.sim_substeps + 1
 
 
 def scenario_figures(

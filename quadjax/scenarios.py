@@ -27,6 +27,7 @@ LARGE_OBSTACLE_CAPACITY = 128  # dead_end has 100 spheres
 RANDOM_SLOTS = 6  # the last RANDOM_SLOTS obstacle slots are reserved for randomly placed spheres
 RANDOM_PATH_WAYPOINTS = 7
 PLACEMENT_TRIES = 8
+WALL_SLOTS = 8  # the first WALL_SLOTS obstacle slots can hold a random sphere wall (training worlds)
 
 
 @struct.dataclass
@@ -46,6 +47,12 @@ class ScenarioSpec:
     radius_lo_m: jax.Array  # ()
     radius_hi_m: jax.Array  # ()
     start_noise_m: jax.Array  # () start position = first waypoint + U(-s, s)^3
+    time_limit_scale: jax.Array  # () the episode's time limit is this times the env's t_max
+    wall_max_count: jax.Array  # () int32: a wall of U{wall_min_count..wall_max_count} spheres (0 = none)
+    wall_min_count: jax.Array  # () int32
+    wall_radius_lo_m: jax.Array  # ()
+    wall_radius_hi_m: jax.Array  # ()
+    wall_gap_hi_m: jax.Array  # () gaps between neighbouring spheres ~ U(0, wall_gap_hi_m)
 
     @property
     def obstacle_capacity(self) -> int:
@@ -61,6 +68,7 @@ class World:
     radii: jax.Array  # (K,)
     mask: jax.Array  # (K,) bool
     start_position: jax.Array  # (3,)
+    time_limit_scale: jax.Array  # () multiplier of the env's t_max
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -95,8 +103,11 @@ def fixed_spec(
     start_noise_m: float = 0.0,
     obstacle_capacity: int | None = None,
     name: str = "custom scenario",
+    time_limit_scale: float = 1.0,
 ) -> ScenarioSpec:
-    """A scenario with a fixed path and fixed spheres (a custom world, or the thesis's unseen worlds)."""
+    """A scenario with a fixed path and fixed spheres (a custom world, or the thesis's unseen worlds).
+
+    ``time_limit_scale`` multiplies the environment's t_max for this world (a long world needs longer)."""
     wp = np.asarray(waypoints, np.float64)
     c = np.asarray(centers, np.float64).reshape(-1, 3) if len(centers) else np.zeros((0, 3))
     r = np.asarray(radii, np.float64).reshape(-1)
@@ -121,6 +132,7 @@ def fixed_spec(
         slots=(),
         start_noise_m=start_noise_m,
         obstacle_capacity=obstacle_capacity,
+        time_limit_scale=time_limit_scale,
     )
 
 
@@ -129,12 +141,17 @@ def random_spec(
     radius_range_m: tuple[float, float] = (4.0, 10.0),
     start_noise_m: float = 0.0,
     obstacle_capacity: int = OBSTACLE_CAPACITY,
+    wall: tuple[int, int, float, float, float] = (0, 0, 1.0, 1.0, 0.0),
 ) -> ScenarioSpec:
     """A random-path scenario with randomly placed spheres.
 
     Each slot ``(u_lo, u_hi, offset)`` places one sphere of radius U(r_lo, r_hi) at the path point
     u ~ U(u_lo, u_hi) L, displaced by U(-(r + 10), r + 10)^3 if ``offset`` (ERRATA "Scenarios").
+    ``wall = (min_count, max_count, r_lo, r_hi, gap_hi)`` adds a wall of spheres across the path at its
+    midpoint, along a random direction of the normal plane (a training world that forces wide detours).
     """
+    if wall[1] > WALL_SLOTS or wall[0] > wall[1]:
+        raise ValueError(f"wall count range {wall[:2]} must satisfy 0 <= min <= max <= {WALL_SLOTS}")
     if len(slots) > RANDOM_SLOTS:
         raise ValueError(f"at most {RANDOM_SLOTS} random obstacles, got {len(slots)}")
     return _spec(
@@ -146,6 +163,7 @@ def random_spec(
         start_noise_m=start_noise_m,
         obstacle_capacity=obstacle_capacity,
         radius_range_m=radius_range_m,
+        wall=wall,
     )
 
 
@@ -158,6 +176,8 @@ def _spec(
     start_noise_m: float,
     obstacle_capacity: int,
     radius_range_m: tuple[float, float] = (4.0, 10.0),
+    time_limit_scale: float = 1.0,
+    wall: tuple[int, int, float, float, float] = (0, 0, 1.0, 1.0, 0.0),
 ) -> ScenarioSpec:
     w = np.repeat(waypoints[-1:], WAYPOINT_CAPACITY, axis=0)
     w[: len(waypoints)] = waypoints
@@ -189,6 +209,12 @@ def _spec(
         radius_lo_m=f32(radius_range_m[0]),
         radius_hi_m=f32(radius_range_m[1]),
         start_noise_m=f32(start_noise_m),
+        time_limit_scale=f32(time_limit_scale),
+        wall_max_count=jnp.asarray(wall[1], jnp.int32),
+        wall_min_count=jnp.asarray(wall[0], jnp.int32),
+        wall_radius_lo_m=f32(wall[2]),
+        wall_radius_hi_m=f32(wall[3]),
+        wall_gap_hi_m=f32(wall[4]),
     )
 
 
@@ -231,6 +257,10 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         return random_spec((mid, *[(u, u, True) for u in us]), obstacle_capacity=cap)
     if name == "train":
         return random_spec((mid, *[(1 / 6, 5 / 6, True)] * 5), obstacle_capacity=cap)
+    if name == "train_walls":  # quadjax's extra training world: a random wall across the path
+        return random_spec(
+            ((1 / 6, 5 / 6, True), (1 / 6, 5 / 6, True)), obstacle_capacity=cap, wall=(3, WALL_SLOTS, 3.0, 6.0, 3.0)
+        )
     if name == "horizontal":
         c, r = _stack_column(1)
         return fixed_spec([[0, 0, 0], [50, 0.1, 0], [100, 0, 0]], c, r, 5.0, obstacle_capacity, name)
@@ -241,12 +271,16 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         c, r = _dead_end_obstacles()
         return fixed_spec([[0, 0, 0], [50, 0.5, 0], [100, 0, 0]], c, r, 5.0, obstacle_capacity, name)
     if name == "helix":
-        return fixed_spec(_helix_waypoints(), [[0.0, 0.0, 0.0]], [100.0], 5.0, obstacle_capacity, name)
+        # 1,369 m at the controller's ~1 m/s takes ~1,300 s: the default t_max (600 s) could never be met.
+        return fixed_spec(
+            _helix_waypoints(), [[0.0, 0.0, 0.0]], [100.0], 5.0, obstacle_capacity, name, time_limit_scale=3.5
+        )
     raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}")
 
 
 SCENARIOS = (
     "train",
+    "train_walls",
     "beginner",
     "beginner_off_path",
     "intermediate",
@@ -370,9 +404,35 @@ def generate_world(key: jax.Array, spec: ScenarioSpec) -> World:
     waypoints = jnp.where(spec.random_path, rand_wp, spec.waypoints)
     n = jnp.where(spec.random_path, RANDOM_PATH_WAYPOINTS, spec.num_waypoints)
     path = qpath.make_path(waypoints, n)
-    centers, radii, mask = _place_random_obstacles(k_obs, spec, path, spec.centers, spec.radii, spec.mask)
+    k_obs, k_wall = jax.random.split(k_obs)
+    centers, radii, mask = _place_wall(k_wall, spec, path, spec.centers, spec.radii, spec.mask)
+    centers, radii, mask = _place_random_obstacles(k_obs, spec, path, centers, radii, mask)
     noise = jax.random.uniform(k_start, (3,), minval=-1.0, maxval=1.0) * spec.start_noise_m
-    return World(path=path, centers=centers, radii=radii, mask=mask, start_position=waypoints[0] + noise)
+    return World(
+        path=path, centers=centers, radii=radii, mask=mask, start_position=waypoints[0] + noise,
+        time_limit_scale=spec.time_limit_scale,
+    )
+
+
+def _place_wall(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
+    """A row of U{min..max} spheres, r ~ U(r_lo, r_hi), gaps ~ U(0, gap_hi), through the path midpoint along
+    a random direction of the normal plane, shifted along the row by up to one spacing."""
+    k_n, k_r, k_g, k_a, k_s = jax.random.split(key, 5)
+    count = jax.random.randint(k_n, (), spec.wall_min_count, spec.wall_max_count + 1)
+    r = jax.random.uniform(k_r, (), minval=spec.wall_radius_lo_m, maxval=spec.wall_radius_hi_m)
+    spacing = 2.0 * r + jax.random.uniform(k_g, (), minval=0.0, maxval=1.0) * spec.wall_gap_hi_m
+    angle = jax.random.uniform(k_a, (), minval=0.0, maxval=jnp.pi)
+    base, _, nrm, bin_ = qpath.frame(path, 0.5 * path.length)
+    direction = jnp.cos(angle) * nrm + jnp.sin(angle) * bin_
+    shift = jax.random.uniform(k_s, (), minval=-0.5, maxval=0.5) * spacing
+    j = jnp.arange(WALL_SLOTS, dtype=jnp.float32)
+    along = (j - 0.5 * (count.astype(jnp.float32) - 1.0)) * spacing + shift
+    wall_c = base + along[:, None] * direction
+    in_wall = jnp.arange(WALL_SLOTS) < count
+    centers = centers.at[:WALL_SLOTS].set(jnp.where(in_wall[:, None], wall_c, centers[:WALL_SLOTS]))
+    radii = radii.at[:WALL_SLOTS].set(jnp.where(in_wall, r, radii[:WALL_SLOTS]))
+    mask = mask.at[:WALL_SLOTS].set(in_wall | mask[:WALL_SLOTS])
+    return centers, radii, mask
 
 
 def select_spec(specs: ScenarioSpec, index: jax.Array) -> ScenarioSpec:

@@ -198,7 +198,7 @@ def test_random_worlds(name):
     np.testing.assert_allclose(centers[:, SLOT0], mid, atol=1e-3)
     # Offset spheres: within U(-(r + 10), r + 10)^3 of the path point at the slot's u.
     for j, (lo, hi, offset) in enumerate(slots[1:], start=1):
-        fractions = np.linspace(lo, hi, 1 if lo == hi else 41)
+        fractions = np.linspace(lo, hi, 1 if lo == hi else 401)  # 0.5 m apart on a 300 m path
         pts = path_points(w, fractions)  # (N, F, 3)
         placed = mask[:, SLOT0 + j]
         cheb = np.abs(centers[:, SLOT0 + j, None] - pts).max(-1).min(-1)
