@@ -50,27 +50,33 @@ class Progress:
         self.tty = stream.isatty()
         self.last_print = 0.0
         self.last_eval = None
+        self.rate = None
 
     def update(self, done: int, steps_per_s: float, metrics: dict, final: bool = False) -> None:
+        if metrics.get("eval_success_rate") is not None:
+            self.last_eval = metrics
+        self.rate = steps_per_s if self.rate is None else 0.8 * self.rate + 0.2 * steps_per_s  # smoothed
         now = time.monotonic()
         if not (self.tty or final or now - self.last_print >= 10.0):
             return
         self.last_print = now
         frac = done / max(self.total, 1)
         bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
-        eta = (self.total - done) * self.batch_size / max(steps_per_s, 1e-9)
+        eta = (self.total - done) * self.batch_size / max(self.rate, 1e-9)
         text = (
             f"[{bar}] {100 * frac:5.1f}%  update {done}/{self.total}  "
-            f"{_si(done * self.batch_size)} agent steps  {steps_per_s:,.0f} steps/s  ETA {_duration(eta)}"
+            f"{_si(done * self.batch_size)} agent steps  {self.rate:,.0f} steps/s  ETA {_duration(eta)}"
         )
-        if metrics.get("eval_success_rate") is not None:
-            self.last_eval = metrics
         text += f"  reward/step {metrics.get('reward_mean') or float('nan'):.3f}"
         if self.last_eval is not None:
             e = self.last_eval
             text += f"  eval success {e['eval_success_rate']:.2f} collision {e['eval_collision_rate']:.2f}"
         if self.tty:
-            self.stream.write("\r" + text[: os.get_terminal_size(self.stream.fileno()).columns - 1] + "\033[K")
+            try:
+                width = os.get_terminal_size(self.stream.fileno()).columns
+            except OSError:
+                width = 200
+            self.stream.write("\r" + text[: width - 1] + "\033[K")
             if final:
                 self.stream.write("\n")
         else:

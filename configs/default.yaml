@@ -1,5 +1,9 @@
-# What `python train.py` runs with no arguments: a policy that clearly beats the controller alone in
-# about 15 minutes on a 2-core CPU (measured: see the closing note of issue 4 / README).
+# What `python train.py` runs with no arguments: a policy that clearly beats the controller alone (and the
+# thesis's agent) in about 15 minutes on a 2-core CPU. Measured on the development machine (2 cores, shared
+# with other jobs): 13,000 agent steps/s, 12 m 49 s of training + 35 s compiling + 25 s of evaluations; the
+# deterministic policy then scored (evaluate.py, 32 episodes) success 100 / 97 / 72 / 44 % on
+# beginner / intermediate / proficient / expert (thesis Table 4.2: 91 / 72 / 44 / 31 %). Learning starts
+# late: the in-training evaluation shows ~0 % success until ~5 M agent steps.
 #
 # Thesis PPO hyperparameters (Table 3.3), but 64 environments with 256-step rollouts instead of 8 x 1024:
 # the same kind of batch (16,384 vs 8,192 agent steps per update) at much higher throughput, because one

@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.num_envs < 1:
         p.error(f"--num-envs {args.num_envs}: must be >= 1")
 
-    from quadjax import benchmark  # noqa: F401  (sim/env measurements)
+    from quadjax import benchmark
 
     if args.what == "sim":
         res = benchmark.bench_sim(args.num_envs, args.scenario, args.agent_steps)

@@ -321,7 +321,7 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
     defaults = TrainConfig()
     for name in FIELDS:
         group.add_argument(_flag(name), dest=name, default=None, metavar="VALUE",
-                           help=f"default {getattr(defaults, name)!r}")
+                           help=f"TrainConfig default {getattr(defaults, name)!r}")
 
 
 def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
@@ -365,7 +365,7 @@ def parse_train_args(argv: Sequence[str] | None = None) -> TrainArgs:
     parser = argparse.ArgumentParser(
         prog="train.py",
         description="Train the PPO collision-avoidance agent (thesis 3.3-3.4).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--out", type=Path, default=None, help="run directory (default: runs/<time-stamp>)")
     parser.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",

@@ -50,6 +50,8 @@ def test_thesis_network_has_34399_parameters():
         ({"encoder_features": 0}, 26 + 2 * (76 * 128 + 128) + 2 * (128 * 64 + 64 + 64 * 32 + 32) + 66 + 33 + 2),
         ({"share_encoder": False}, 34_399 + 26 + 2080),
         ({"actor_hidden": (64,), "critic_hidden": (64,)}, 26 + 2080 + (44 * 64 + 64) * 2 + 130 + 65 + 2),
+        # two conv layers: 15 -> 8 -> 4 (x 8 channels = 128 features) -> Linear(128 -> 32)
+        ({"conv_features": (4, 8)}, (25 * 4 + 4) + (25 * 4 * 8 + 8) + (128 * 32 + 32) + 16162 + 16129 + 2),
     ],
 )
 def test_configurable_sizes(kwargs, expected):
