@@ -28,15 +28,10 @@ import jax.numpy as jnp
 from flax import struct
 
 from quadjax import path as qpath
-
+from quadjax.controller import cap_norm
 
 BEHIND_M = 1.0  # how far behind the anchor the offset's Taylor expansion is used [m]
 MAX_SLOPE = 4.0  # bound on |do/du| carried from one alternative path to the next
-
-
-def _cap_norm(v: jax.Array, limit) -> jax.Array:
-    n = jnp.linalg.norm(v)
-    return jnp.where(n > limit, v * (limit / jnp.maximum(n, 1e-12)), v)
 
 
 @struct.dataclass
@@ -101,7 +96,7 @@ def controller_reference(path: qpath.Path, offset: OffsetPath, u: jax.Array, max
     """
     p, d1, d2 = qpath.evaluate(path, u)
     o, o1, o2 = offset_at(offset, u)
-    o2 = _cap_norm(o2, max_feedforward_mps2)
+    o2 = cap_norm(o2, max_feedforward_mps2)
     return p + o, d1 + o1, d2 + o2, qpath.azimuth(d1)
 
 
@@ -128,7 +123,7 @@ def apply_action(
     u_look, target = waypoint_offset(path, u_closest, action, lookahead_m, action_scale_m)
     anchor, slope, _ = offset_at(offset, u_follow)
     # Keep the anchor within what actions can command (|o| <= sqrt(2) * scale) and the slope bounded.
-    anchor = _cap_norm(anchor, jnp.sqrt(2.0) * action_scale_m)
-    slope = _cap_norm(slope, MAX_SLOPE)
+    anchor = cap_norm(anchor, jnp.sqrt(2.0) * action_scale_m)
+    slope = cap_norm(slope, MAX_SLOPE)
     blend = jnp.maximum(u_look - u_follow, 0.5)
     return OffsetPath(u_anchor=u_follow, offset_anchor=anchor, offset_target=target, slope_anchor=slope, blend_m=blend)

@@ -31,7 +31,8 @@ def init_controller(position_error: jax.Array | None = None) -> ControllerState:
     return ControllerState(integral=zero, prev_error=prev, prev_a_des=zero)
 
 
-def _cap_norm(v: jax.Array, limit) -> jax.Array:
+def cap_norm(v: jax.Array, limit) -> jax.Array:
+    """v scaled down to norm ``limit`` if it is longer (the caps of eq 3.6 and 3.9)."""
     norm = jnp.linalg.norm(v)
     return jnp.where(norm > limit, v * (limit / jnp.maximum(norm, 1e-12)), v)
 
@@ -52,11 +53,11 @@ def desired_acceleration(
     integral = memory.integral + e_p * gate * dt  # eq 3.4 with conditional integration
     e_p_dot = (e_p - memory.prev_error) / dt  # eq 3.5
     a_pos = jnp.asarray(gains.kp_pos) * e_p + jnp.asarray(gains.ki_pos) * integral
-    a_pos = _cap_norm(a_pos + jnp.asarray(gains.kd_pos) * e_p_dot, gains.a_pos_max)  # eq 3.6
+    a_pos = cap_norm(a_pos + jnp.asarray(gains.kd_pos) * e_p_dot, gains.a_pos_max)  # eq 3.6
     tangent = path_d1 / jnp.maximum(jnp.linalg.norm(path_d1), 1e-9)
     vel_world = rotation_matrix(state[3:6]) @ state[6:9]
     e_v = gains.speed_des_mps * tangent - vel_world  # eq 3.7-3.8
-    a_vel = _cap_norm(jnp.asarray(gains.kv) * e_v, gains.a_vel_max)  # eq 3.9
+    a_vel = cap_norm(jnp.asarray(gains.kv) * e_v, gains.a_vel_max)  # eq 3.9
     a_des = a_pos + a_vel + path_d2  # eq 3.10
     return a_des, ControllerState(integral=integral, prev_error=e_p, prev_a_des=a_des)
 
