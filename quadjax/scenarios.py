@@ -257,6 +257,8 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         return random_spec((mid, *[(u, u, True) for u in us]), obstacle_capacity=cap)
     if name == "train":
         return random_spec((mid, *[(1 / 6, 5 / 6, True)] * 5), obstacle_capacity=cap)
+    if name == "train_large":  # quadjax's extra training world: one large sphere on the path (r 9-13 m)
+        return random_spec((mid, (1 / 6, 5 / 6, True)), radius_range_m=(9.0, 13.0), obstacle_capacity=cap)
     if name == "train_walls":  # quadjax's extra training world: a random wall across the path
         return random_spec(
             ((1 / 6, 5 / 6, True), (1 / 6, 5 / 6, True)), obstacle_capacity=cap, wall=(3, WALL_SLOTS, 3.0, 6.0, 3.0)
@@ -281,6 +283,7 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
 SCENARIOS = (
     "train",
     "train_walls",
+    "train_large",
     "beginner",
     "beginner_off_path",
     "intermediate",
