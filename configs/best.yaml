@@ -11,7 +11,7 @@
 #   - a training mixture with obstacle-free worlds (beginner) and random sphere walls (train_walls);
 #   - 64 envs x 256 steps, 8 minibatches, lr 5e-4 annealed linearly, initial action std 0.6.
 seed: 1
-total_steps: 14_000_000   # agent steps (140 M simulation steps)
+total_steps: 14_000_000   # agent steps (140 M simulation steps; see configs/best_budget.yaml for 65 M)
 scenario: {train: 0.4, train_walls: 0.2, beginner: 0.15, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
   reward: {r_collision: -10000}
