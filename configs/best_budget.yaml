@@ -1,6 +1,7 @@
 # configs/best.yaml within the thesis's budget (65 M simulation steps); see RESULTS.md.
-# Same network as the thesis (34,399 parameters... plus a second LiDAR encoder: actor and critic each have
-# their own), same reward *structure*; changes versus configs/thesis.yaml, each with the measurement that
+# The thesis network layout (conv 5x5 circular + Linear(64->32), tanh MLPs [128, 64, 32]) but with separate
+# LiDAR encoders for actor and critic (36,505 parameters); same reward *structure*; changes versus
+# configs/thesis.yaml, each with the measurement that
 # justified it, are listed in RESULTS.md:
 #   - collision penalty r_collision -10,000 per simulation step (the agent sees -1,000 instead of -100):
 #     under the thesis's -1,000 a 10 m detour costs about as much path-following reward as the crash
