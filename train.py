@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 import jax
+import numpy as np
 
 from quadjax import checkpoint as ckpt
 from quadjax import ppo
@@ -147,7 +148,7 @@ def _truncate_metrics(run_dir: Path, last_update: int) -> None:
     ckpt.atomic_write_bytes(Path(run_dir) / METRICS_FILE, text.encode())
 
 
-def make_policy_evaluator(trainer: ppo.Trainer, num_episodes: int | None = None):
+def make_policy_evaluator(trainer: ppo.Trainer, num_episodes: int | None = None, seed: int | None = None):
     """Compiled ``evaluate(params, obs_norm[, env_params]) -> {"eval_success_rate", ...}``: complete
     episodes of the deterministic policy (the Gaussian's mean) in the training scenario(s). The worlds are
     the same at every evaluation of a run (a fixed key), so the curve compares policies, not worlds."""
@@ -156,7 +157,7 @@ def make_policy_evaluator(trainer: ppo.Trainer, num_episodes: int | None = None)
     config = trainer.config
     episodes = config.eval_episodes if num_episodes is None else num_episodes
     policy_apply = ppo.make_policy_apply(config)
-    key = jax.random.fold_in(ppo.seed_key(config.seed), 10_000)
+    key = jax.random.fold_in(ppo.seed_key(config.seed if seed is None else seed), 10_000)
 
     @jax.jit
     def outcomes(params, obs_norm, env_params):
@@ -174,110 +175,189 @@ def make_policy_evaluator(trainer: ppo.Trainer, num_episodes: int | None = None)
     return evaluate
 
 
-def train(config: TrainConfig, run_dir: Path, resume: bool = False, log=print) -> int:
-    """Run (or resume) a training run in ``run_dir``; returns the process exit status."""
+def seed_dir(run_dir: Path, seed: int) -> Path:
+    """Where seed ``seed`` of a multi-seed run keeps its metrics, checkpoint and policy."""
+    return Path(run_dir) / f"seed_{seed}"
+
+
+def seeds_in(run_dir: Path) -> list[int]:
+    """The seeds of a multi-seed run directory (empty for a single-seed run)."""
+    return sorted(int(p.name[5:]) for p in Path(run_dir).glob("seed_*") if p.name[5:].isdigit())
+
+
+def train(config: TrainConfig, run_dir: Path, resume: bool = False, log=print, num_seeds: int | None = None,
+          devices: int | None = None) -> int:
+    """Run (or resume) a training run in ``run_dir``; returns the process exit status.
+
+    ``num_seeds`` K > 1 trains seeds ``config.seed + i`` vmapped in one program; seed s writes its metrics,
+    checkpoint and policy under ``run_dir/seed_<s>/`` and the learning curve shows mean +- std over seeds
+    (a resumed run finds K from those directories). ``devices``: the environment batch is sharded over that
+    many devices (default all; with ``jax.distributed``, all devices of all processes). Only process 0
+    writes files.
+    """
+    from quadjax import scaling
+
     run_dir = Path(run_dir)
-    checkpoint_path = run_dir / ckpt.CHECKPOINT_FILE
-    if not resume and (checkpoint_path.exists() or (run_dir / METRICS_FILE).exists()):
+    if resume and num_seeds is None:
+        num_seeds = max(1, len(seeds_in(run_dir)))
+    num_seeds = 1 if num_seeds is None else num_seeds
+    if num_seeds < 1:
+        raise ConfigError(f"--num-seeds {num_seeds}: must be >= 1")
+    multi = num_seeds > 1
+    seeds = [config.seed + i for i in range(num_seeds)]
+    if config.seed + num_seeds > 10_000:
+        raise ConfigError(f"seed {config.seed} + --num-seeds {num_seeds} must stay below 10000")
+    dirs = [seed_dir(run_dir, s) for s in seeds] if multi else [run_dir]
+    configs = [config.replace(seed=s) for s in seeds] if multi else [config]
+    if not resume and any((d / ckpt.CHECKPOINT_FILE).exists() or (d / METRICS_FILE).exists() for d in dirs):
         raise ConfigError(f"{run_dir} already holds a run; use --resume {run_dir} or another --out")
+    if resume and multi != bool(seeds_in(run_dir)) and (run_dir / METRICS_FILE).exists() == multi:
+        raise ConfigError(f"--resume {run_dir}: --num-seeds {num_seeds} does not match the run")
     try:  # builds the environment, which validates scenario and env_overrides, before any compilation
         trainer = ppo.make_trainer(config)
     except ValueError as err:
         raise ConfigError(f"environment (scenario / env_overrides): {err}") from None
-    run_dir.mkdir(parents=True, exist_ok=True)
-    save_yaml(config, run_dir / "config.yaml")
-    key = ppo.seed_key(config.seed)
+    mesh = scaling.make_mesh(devices)
+    scaled = scaling.ScaledTrainer(trainer, num_seeds, mesh)  # checks num_envs % devices before compiling
+    writer = jax.process_index() == 0
+    if writer:
+        for d, c in zip(dirs, configs, strict=True):
+            d.mkdir(parents=True, exist_ok=True)
+            save_yaml(c, d / "config.yaml")
+        if multi:
+            save_yaml(config, run_dir / "config.yaml")
     substeps = getattr(trainer.env, "num_sim_substeps", 1)
+    total_batch = config.batch_size * num_seeds
 
     log(f"run directory: {run_dir}")
     log(
         f"{config.num_envs} envs x {config.num_steps} steps = {config.batch_size} agent steps per update, "
         f"{trainer.num_updates} updates ({trainer.num_updates * config.batch_size:,} agent steps, "
-        f"{trainer.num_updates * config.batch_size * substeps:,} simulation steps); "
-        f"scenario {config.scenario!r}; device {jax.devices()[0].platform}"
+        f"{trainer.num_updates * config.batch_size * substeps:,} simulation steps)"
+        + (f" x {num_seeds} seeds {seeds[0]}..{seeds[-1]}" if multi else "")
+        + f"; scenario {config.scenario!r}; {scaled.num_devices} device(s) {mesh.devices.flat[0].platform}"
+        + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
     )
     t0 = time.perf_counter()
-    if resume and checkpoint_path.exists():
-        template = jax.eval_shape(trainer.init, key)
-        saved_config, runner, meta = ckpt.restore_runner(checkpoint_path, template)
+    checkpoints = [d / ckpt.CHECKPOINT_FILE for d in dirs]
+    if resume and all(p.exists() for p in checkpoints):
+        runners, wall = [], 0.0
+        for path, s in zip(checkpoints, seeds, strict=True):
+            template = jax.eval_shape(trainer.init, ppo.seed_key(s))
+            saved_config, r, meta = ckpt.restore_runner(path, template)
+            runners.append(r)
+            wall = float(meta.get("time_s", 0.0))
         if config.lr_schedule == "linear" and saved_config.total_steps != config.total_steps:
             log("warning: total_steps changed on resume; the linear learning-rate schedule changes with it")
-        wall = float(meta.get("time_s", 0.0))
-        _truncate_metrics(run_dir, int(runner.update))
-        log(f"resuming from update {int(runner.update)}")
+        updates = {int(r.update) for r in runners}
+        if len(updates) != 1:
+            raise ckpt.CheckpointError(f"{run_dir}: the seeds' checkpoints are at different updates {updates}")
+        runner = scaled.put_runner(scaled.stack(runners))
+        done = updates.pop()
+        if writer:
+            for d in dirs:
+                _truncate_metrics(d, done)
+        log(f"resuming from update {done}")
     else:
         if resume:
             log("no checkpoint yet: starting the run from the beginning")
-            _truncate_metrics(run_dir, 0)
-        runner = jax.jit(trainer.init)(key, trainer.env_params)
+            if writer:
+                for d in dirs:
+                    _truncate_metrics(d, 0)
+        runner = scaled.init()
         wall = 0.0
-    done = int(runner.update)
+        done = 0
     chunk = config.updates_per_chunk
     compiled: dict[int, object] = {}
 
     def step_fn(n: int):
         if n not in compiled:
             c0 = time.perf_counter()
-            compiled[n] = trainer.compile_updates(runner, n)
+            compiled[n] = scaled.compile_updates(runner, n)
             log(f"compiled {n} update(s) per call in {time.perf_counter() - c0:.1f} s")
         return compiled[n]
 
-    progress = Progress(trainer.num_updates, config.batch_size)
+    progress = Progress(trainer.num_updates, total_batch)
     last_saved = done
     status = 0
-    evaluator = None
+    evaluators: list = [None] * num_seeds
 
     def save() -> None:
         nonlocal last_saved
-        ckpt.save_checkpoint(checkpoint_path, config, runner, time_s=wall)
-        last_saved = int(runner.update)
+        host = scaling.to_host(runner)  # a collective in a multi-process run: every process calls it
+        if writer:
+            for i, (path, c) in enumerate(zip(checkpoints, configs, strict=True)):
+                ckpt.save_checkpoint(path, c, scaled.seed_slice(host, i), time_s=wall)
+        last_saved = int(np.asarray(host.update).reshape(-1)[0])
 
-    with StopFlag() as stop, (run_dir / METRICS_FILE).open("a") as metrics_file:
-        if done < trainer.num_updates:
-            step_fn(min(chunk, trainer.num_updates - done))
-        log(f"setup took {time.perf_counter() - t0:.1f} s")
-        while done < trainer.num_updates and not stop.requested:
-            n = min(chunk, trainer.num_updates - done)
-            fn = step_fn(n)
-            c0 = time.perf_counter()
-            runner, metrics = fn(runner)
-            metrics = jax.device_get(metrics)
-            dt = time.perf_counter() - c0
-            wall += dt
-            rate = n * config.batch_size / dt
-            evaluation = {}
-            if config.eval_every and (done + n) // config.eval_every > done // config.eval_every:
-                e0 = time.perf_counter()
-                evaluator = evaluator or make_policy_evaluator(trainer)
-                evaluation = evaluator(runner.train_state.params, runner.obs_norm)
-                evaluation["eval_s"] = time.perf_counter() - e0
-            for i in range(n):
-                row = {k: _json_value(v[i]) for k, v in metrics.items()}
-                row["agent_steps"] = row["update"] * config.batch_size
-                row["sim_steps"] = row["agent_steps"] * substeps
-                row.update(time_s=wall - dt * (n - 1 - i) / n, agent_steps_per_s=rate, sim_steps_per_s=rate * substeps)
-                if i == n - 1:
-                    row.update(evaluation)
-                metrics_file.write(json.dumps(row) + "\n")
-            metrics_file.flush()
-            done += n
-            progress.update(done, rate, row, final=done >= trainer.num_updates)
-            if config.checkpoint_every and done - last_saved >= config.checkpoint_every:
+    metric_files = [(d / METRICS_FILE).open("a") for d in dirs] if writer else []
+    try:
+        with StopFlag() as stop:
+            if done < trainer.num_updates:
+                step_fn(min(chunk, trainer.num_updates - done))
+            log(f"setup took {time.perf_counter() - t0:.1f} s")
+            while done < trainer.num_updates and not stop.requested:
+                n = min(chunk, trainer.num_updates - done)
+                fn = step_fn(n)
+                c0 = time.perf_counter()
+                runner, metrics = fn(runner)
+                metrics = scaling.to_host(metrics)
+                dt = time.perf_counter() - c0
+                wall += dt
+                rate = n * total_batch / dt
+                evaluations = [{} for _ in seeds]
+                if config.eval_every and (done + n) // config.eval_every > done // config.eval_every:
+                    e0 = time.perf_counter()
+                    policy = scaling.to_host((runner.train_state.params, runner.obs_norm))
+                    for i, s in enumerate(seeds):
+                        evaluators[i] = evaluators[i] or make_policy_evaluator(trainer, seed=s)
+                        evaluations[i] = evaluators[i](*scaled.seed_slice(policy, i))
+                        evaluations[i]["eval_s"] = time.perf_counter() - e0
+                for i, metrics_file in enumerate(metric_files):
+                    seed_metrics = scaled.seed_slice(metrics, i)
+                    for j in range(n):
+                        row = {k: _json_value(v[j]) for k, v in seed_metrics.items()}
+                        if multi:
+                            row["seed"] = seeds[i]
+                        row["agent_steps"] = row["update"] * config.batch_size
+                        row["sim_steps"] = row["agent_steps"] * substeps
+                        row.update(time_s=wall - dt * (n - 1 - j) / n, agent_steps_per_s=rate,
+                                   sim_steps_per_s=rate * substeps)
+                        if j == n - 1:
+                            row.update(evaluations[i])
+                        metrics_file.write(json.dumps(row) + "\n")
+                    metrics_file.flush()
+                done += n
+                last_row = {k: _json_value(np.asarray(v).reshape(-1)[-1]) for k, v in metrics.items()}
+                last_row.update(evaluations[0])
+                progress.update(done, rate, last_row, final=done >= trainer.num_updates)
+                if config.checkpoint_every and done - last_saved >= config.checkpoint_every:
+                    save()
+            if done < trainer.num_updates:  # stopped by Ctrl-C
                 save()
-        if done < trainer.num_updates:  # stopped by Ctrl-C
-            save()
-            log(f"\nstopped after update {done}/{trainer.num_updates}; checkpoint saved. "
-                f"Continue with: python train.py --resume {run_dir}")
-            status = 130
+                log(f"\nstopped after update {done}/{trainer.num_updates}; checkpoint saved. "
+                    f"Continue with: python train.py --resume {run_dir}")
+                status = 130
+    finally:
+        for f in metric_files:
+            f.close()
     if status == 0:
-        if last_saved != done or not checkpoint_path.exists():
+        if last_saved != done or not all(p.exists() for p in checkpoints):
             save()
-        ckpt.save_policy(run_dir / ckpt.POLICY_FILE, config, runner.train_state.params, runner.obs_norm,
-                         update=done, agent_steps=done * config.batch_size)
+        policy = scaling.to_host((runner.train_state.params, runner.obs_norm))
+        if writer:
+            for i, (d, c) in enumerate(zip(dirs, configs, strict=True)):
+                params, obs_norm = scaled.seed_slice(policy, i)
+                ckpt.save_policy(d / ckpt.POLICY_FILE, c, params, obs_norm, update=done,
+                                 agent_steps=done * config.batch_size)
         log(f"done: {done} updates in {_duration(wall)} of training "
-            f"({done * config.batch_size / max(wall, 1e-9):,.0f} agent steps/s)")
-    plot_learning_curve(read_metrics(run_dir), run_dir / CURVE_FILE, title=str(run_dir))
-    log(f"wrote {run_dir / CURVE_FILE}")
+            f"({done * total_batch / max(wall, 1e-9):,.0f} agent steps/s)")
+    if writer:
+        if multi:
+            plot_seed_curves([read_metrics(d) for d in dirs], run_dir / CURVE_FILE, seeds, title=str(run_dir))
+        else:
+            plot_learning_curve(read_metrics(run_dir), run_dir / CURVE_FILE, title=str(run_dir))
+        log(f"wrote {run_dir / CURVE_FILE}")
     return status
 
 
@@ -352,11 +432,53 @@ def plot_learning_curve(rows: list[dict], path: Path, title: str = "") -> None:
     plt.close(fig)
 
 
+def plot_seed_curves(runs: list[list[dict]], path: Path, seeds: list[int], title: str = "") -> None:
+    """Learning curves of a multi-seed run: mean +- standard deviation over seeds (rolling means per seed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), constrained_layout=True)
+    length = min((len(r) for r in runs), default=0)
+    if length:
+        steps = np.asarray([r["agent_steps"] for r in runs[0][:length]])
+        window = max(1, length // 25)
+        panels = (("episode_return", "episode return", True), ("success_rate", "success rate (rollouts)", True),
+                  ("collision_rate", "collision rate (rollouts)", True), ("reward_mean", "mean reward per step", False),
+                  ("loss_value", "value loss", False), ("action_std", "action std", False))
+        for ax, (key, name, per_episode) in zip(axes.flat, panels, strict=True):
+            curves = []
+            for rows in runs:
+                xs = [r.get(key) for r in rows[:length]]
+                if per_episode:
+                    curves.append(_rolling(xs, [r.get("episodes") or 0 for r in rows[:length]], window))
+                else:
+                    curves.append([float("nan") if x is None else x for x in xs])
+            curves = np.asarray(curves, dtype=float)
+            with np.errstate(all="ignore"):
+                import warnings
+
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    mean, std = np.nanmean(curves, axis=0), np.nanstd(curves, axis=0)
+            ax.plot(steps, mean, lw=2, label=f"mean of {len(runs)} seeds")
+            ax.fill_between(steps, mean - std, mean + std, alpha=0.3, label="+- std")
+            ax.set(title=name, xlabel="agent steps")
+            ax.legend(fontsize=8)
+    fig.suptitle(f"PPO training {title} (seeds {seeds[0]}..{seeds[-1]})")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_train_args(argv)
-    enable_compilation_cache()
+    from quadjax import scaling
+
     try:
-        return train(args.config, args.run_dir, args.resume)
+        scaling.initialize_distributed(args.coordinator, args.num_processes, args.process_id)  # before any JAX use
+        enable_compilation_cache()
+        return train(args.config, args.run_dir, args.resume, num_seeds=args.num_seeds, devices=args.devices)
     except (ConfigError, ckpt.CheckpointError) as err:
         print(f"train.py: error: {err}", file=sys.stderr)
         return 2

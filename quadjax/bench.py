@@ -31,6 +31,8 @@ def main(argv: list[str] | None = None) -> int:
             s.add_argument("--num-steps", type=int, default=None, help="rollout steps per env (default: config's)")
             s.add_argument("--scenario", default=None, help="scenario (default: config's)")
             s.add_argument("--updates", type=int, default=2, help="timed PPO updates (after one warm-up update)")
+            s.add_argument("--num-seeds", type=int, default=1, help="seeds vmapped in one program")
+            s.add_argument("--devices", type=int, default=None, help="devices the env batch is sharded over (all)")
     args = p.parse_args(argv)
     if args.num_envs < 1:
         p.error(f"--num-envs {args.num_envs}: must be >= 1")
@@ -42,7 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     elif args.what == "env":
         res = benchmark.bench_env(args.num_envs, args.scenario, args.agent_steps, batched_reset=not args.per_env_reset)
     else:
-        res = bench_train(args.num_envs, args.config, args.updates, args.num_steps, args.scenario)
+        res = bench_train(args.num_envs, args.config, args.updates, args.num_steps, args.scenario,
+                          num_seeds=args.num_seeds, devices=args.devices)
     if args.json:
         print(json.dumps(res))
     else:
@@ -57,20 +60,23 @@ def bench_train(
     updates: int = 2,
     num_steps: int | None = None,
     scenario: str | None = None,
+    num_seeds: int = 1,
+    devices: int | None = None,
 ) -> dict:
     """Full PPO iterations (rollout + GAE + epochs of minibatch updates) of the training program.
 
     The config is ``config_file`` (default configs/default.yaml) with ``num_envs`` (and optionally
     ``num_steps`` / ``scenario``) replaced. ``compile_s`` is the XLA compilation of one update (the program
     train.py calls; ``init_s`` covers building the initial runner state); after one warm-up update,
-    ``updates`` updates are timed.
+    ``updates`` updates are timed. ``num_seeds`` seeds run vmapped and the env batch is sharded over
+    ``devices`` devices (default all) exactly as in train.py; ``agent_steps_per_s`` counts all seeds.
     """
     import time
     from pathlib import Path
 
     import jax
 
-    from quadjax import ppo
+    from quadjax import ppo, scaling
     from quadjax.config import TrainConfig, default_config_path, load_yaml
 
     path = Path(config_file) if config_file else default_config_path()
@@ -84,11 +90,12 @@ def bench_train(
     changes["total_steps"] = max(config.total_steps, num_envs * steps)
     config = config.replace(**changes)
     trainer = ppo.make_trainer(config)
+    scaled = scaling.ScaledTrainer(trainer, num_seeds, scaling.make_mesh(devices))
     t0 = time.perf_counter()
-    runner = jax.block_until_ready(jax.jit(trainer.init)(ppo.seed_key(config.seed), trainer.env_params))
+    runner = jax.block_until_ready(scaled.init())
     init_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    step = trainer.compile_updates(runner, 1)
+    step = scaled.compile_updates(runner, 1)
     compile_s = time.perf_counter() - t0
     runner, _ = jax.block_until_ready(step(runner))  # warm-up
     t0 = time.perf_counter()
@@ -96,8 +103,8 @@ def bench_train(
         runner, metrics = step(runner)
     jax.block_until_ready(metrics)
     dt = time.perf_counter() - t0
-    agent_steps = updates * config.batch_size
-    d = jax.devices()[0]
+    agent_steps = updates * config.batch_size * num_seeds
+    d = scaled.mesh.devices.flat[0]
     return {
         "agent_steps_per_s": agent_steps / dt,
         "sim_steps_per_s": agent_steps * getattr(trainer.env, "num_sim_substeps", 1) / dt,
@@ -106,7 +113,9 @@ def bench_train(
         "scenario": config.scenario,
         "compile_s": compile_s,
         "init_s": init_s,
-        "device": f"{d.platform}:{getattr(d, 'device_kind', '')}".rstrip(":"),
+        "num_seeds": num_seeds,
+        "devices": scaled.num_devices,
+        "device": f"{scaled.num_devices} x {d.platform}:{getattr(d, 'device_kind', '')}".rstrip(":"),
     }
 
 

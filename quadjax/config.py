@@ -357,6 +357,11 @@ class TrainArgs:
     config: TrainConfig
     run_dir: Path
     resume: bool
+    num_seeds: int | None = None  # None: 1 (a resumed run: the run's)
+    devices: int | None = None  # None: all devices
+    coordinator: str | None = None  # jax.distributed coordinator HOST:PORT
+    num_processes: int | None = None
+    process_id: int | None = None
 
 
 def parse_train_args(argv: Sequence[str] | None = None) -> TrainArgs:
@@ -370,8 +375,19 @@ def parse_train_args(argv: Sequence[str] | None = None) -> TrainArgs:
     parser.add_argument("--out", type=Path, default=None, help="run directory (default: runs/<time-stamp>)")
     parser.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
                         help="continue the run in RUN_DIR from its last checkpoint")
+    scale = parser.add_argument_group("scaling out (README: Scaling out)")
+    scale.add_argument("--num-seeds", type=int, default=None, metavar="K",
+                       help="train seeds seed..seed+K-1 vmapped in one program (RUN_DIR/seed_<s>/ each)")
+    scale.add_argument("--devices", type=int, default=None, metavar="N",
+                       help="shard the env batch over N devices (default: all; num_envs must divide by N)")
+    scale.add_argument("--coordinator", default=None, metavar="HOST:PORT",
+                       help="jax.distributed coordinator (process 0's address) for a multi-host run")
+    scale.add_argument("--num-processes", type=int, default=None, metavar="P", help="processes in all")
+    scale.add_argument("--process-id", type=int, default=None, metavar="I", help="this process, 0..P-1")
     add_config_arguments(parser)
     args = parser.parse_args(argv)
+    scaling = dict(num_seeds=args.num_seeds, devices=args.devices, coordinator=args.coordinator,
+                   num_processes=args.num_processes, process_id=args.process_id)
     overrides = overrides_from_args(args)
     try:
         if args.resume is not None:
@@ -389,11 +405,11 @@ def parse_train_args(argv: Sequence[str] | None = None) -> TrainArgs:
                     f"(only {', '.join(RUN_CONTROL_FIELDS)} may be overridden)"
                 )
             config = resolve_config(saved, overrides)
-            return TrainArgs(config, args.resume, True)
+            return TrainArgs(config, args.resume, True, **scaling)
         config_path = args.config if args.config is not None else default_config_path()
         config = resolve_config(config_path, overrides)
     except ConfigError as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
     run_dir = args.out or Path("runs") / datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-    return TrainArgs(config, run_dir, False)
+    return TrainArgs(config, run_dir, False, **scaling)
 

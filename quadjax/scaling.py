@@ -1,0 +1,166 @@
+"""Scaling the training program out: several seeds, several devices, several hosts (JAX's own runtime).
+
+* seeds: ``K`` independent runs are ``jax.vmap`` of `quadjax.ppo.Trainer.update` over a leading seed axis
+  of the runner state (PureJaxRL style) -- one compiled program, seeds ``config.seed + i``;
+* devices: the environment batch (``num_envs``, the axis of ``env_state`` and ``obs``) is sharded over a
+  1-D `jax.sharding.Mesh` with axis `AXIS`; parameters, optimiser state and observation statistics are
+  replicated. The program is an ordinary sharded ``jax.jit`` over the *global* batch, so the gradient mean
+  over the minibatch is automatically a mean across devices (XLA inserts the all-reduce); results equal the
+  single-device run up to floating-point reduction order;
+* hosts: `initialize_distributed` starts ``jax.distributed``; ``jax.devices()`` is then every device of
+  every process and the same mesh spans them. Each process runs the same program (SPMD); `to_host`
+  gathers arrays that other processes hold shards of.
+
+Nothing here assumes a platform: the same code runs on CPU, one GPU or several.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+from quadjax import ppo
+from quadjax.config import ConfigError
+
+#: Name of the mesh axis the environment batch is split over.
+AXIS = "envs"
+
+
+def initialize_distributed(coordinator: str | None, num_processes: int | None, process_id: int | None) -> None:
+    """``jax.distributed.initialize`` (call before any other JAX use). On CPU the cross-process collectives
+    are gloo's. With no ``coordinator`` nothing happens (single process)."""
+    if coordinator is None:
+        if num_processes not in (None, 1) or process_id not in (None, 0):
+            raise ConfigError("--num-processes/--process-id need --coordinator HOST:PORT")
+        return
+    if num_processes is None or process_id is None:
+        raise ConfigError("--coordinator needs --num-processes and --process-id")
+    if not 0 <= process_id < num_processes:
+        raise ConfigError(f"--process-id {process_id}: must be in [0, --num-processes {num_processes})")
+    try:
+        jax.config.update("jax_cpu_collectives_implementation", "gloo")
+    except Exception:  # noqa: BLE001 -- an older/newer JAX without the option: its default
+        pass
+    jax.distributed.initialize(coordinator_address=coordinator, num_processes=num_processes,
+                               process_id=process_id)
+
+
+def make_mesh(num_devices: int | None = None) -> Mesh:
+    """A 1-D mesh over the first ``num_devices`` of ``jax.devices()`` (default: all, of every process)."""
+    devices = jax.devices()
+    n = len(devices) if num_devices is None else num_devices
+    if not 1 <= n <= len(devices):
+        raise ConfigError(f"--devices {n}: must be in [1, {len(devices)}] (devices available: {len(devices)})")
+    if jax.process_count() > 1 and n != len(devices):
+        raise ConfigError(f"--devices {n}: a multi-process run uses all {len(devices)} devices")
+    return Mesh(np.asarray(devices[:n]), (AXIS,))
+
+
+def check_divisible(num_envs: int, num_devices: int) -> None:
+    if num_envs % num_devices:
+        raise ConfigError(
+            f"num_envs {num_envs} must divide evenly over {num_devices} devices "
+            f"(choose num_envs a multiple of {num_devices}, or --devices a divisor of {num_envs})"
+        )
+
+
+def to_host(tree: Any) -> Any:
+    """NumPy copy of a tree of (possibly sharded, possibly multi-process) arrays, on every process."""
+    if jax.process_count() > 1:
+        from jax.experimental import multihost_utils
+
+        return multihost_utils.process_allgather(tree, tiled=True)
+    return jax.tree.map(np.asarray, jax.device_get(tree))
+
+
+class ScaledTrainer:
+    """`quadjax.ppo.Trainer` run for ``num_seeds`` seeds (vmapped when > 1) on a device mesh.
+
+    ``init()`` builds the (sharded) runner state; ``compile_updates(runner, n)`` compiles ``n`` updates as
+    one program ``fn(runner) -> (runner, metrics)``; metrics then have shape ``(num_seeds, n)`` (``(n,)``
+    for one seed). With one seed the runner state is exactly `Trainer`'s (checkpoints interchange).
+    """
+
+    def __init__(self, trainer: ppo.Trainer, num_seeds: int = 1, mesh: Mesh | None = None):
+        if num_seeds < 1:
+            raise ConfigError(f"--num-seeds {num_seeds}: must be >= 1")
+        self.trainer, self.num_seeds = trainer, num_seeds
+        self.mesh = make_mesh(1) if mesh is None else mesh
+        self.num_devices = self.mesh.devices.size
+        check_divisible(trainer.config.num_envs, self.num_devices)
+        self.batched = num_seeds > 1
+        self.seeds = [trainer.config.seed + i for i in range(num_seeds)]
+        self.replicated = NamedSharding(self.mesh, PartitionSpec())
+        self.env_params = self.put_replicated(trainer.env_params)
+        self.keys = self.put_replicated(self._keys())
+        self.sharding = self._runner_sharding()
+
+    def _keys(self) -> jax.Array:
+        keys = [ppo.seed_key(s) for s in self.seeds]
+        return jnp.stack(keys) if self.batched else keys[0]
+
+    def put_replicated(self, tree: Any) -> Any:
+        return jax.tree.map(lambda x: jax.device_put(np.asarray(x), self.replicated), tree)
+
+    def _init_fn(self) -> Callable:
+        init = self.trainer.init
+        return jax.vmap(init, in_axes=(0, None)) if self.batched else init
+
+    def _runner_sharding(self) -> ppo.RunnerState:
+        shapes = jax.eval_shape(self._init_fn(), self.keys, self.env_params)
+        lead = 1 if self.batched else 0
+        num_envs = self.trainer.config.num_envs
+
+        def env_axis(leaf):
+            if leaf.ndim > lead and leaf.shape[lead] == num_envs:
+                return NamedSharding(self.mesh, PartitionSpec(*([None] * lead), AXIS))
+            return self.replicated
+
+        rep = lambda tree: jax.tree.map(lambda _: self.replicated, tree)  # noqa: E731
+        return ppo.RunnerState(
+            train_state=rep(shapes.train_state),
+            env_state=jax.tree.map(env_axis, shapes.env_state),
+            obs=jax.tree.map(env_axis, shapes.obs),
+            obs_norm=rep(shapes.obs_norm),
+            key=self.replicated,
+            update=self.replicated,
+        )
+
+    def init(self) -> ppo.RunnerState:
+        """The initial runner state of every seed (`Trainer.init`, one compiled program for all seeds, so each
+        seed starts exactly as its single run), stacked and laid out on the mesh."""
+        init = jax.jit(self.trainer.init)
+        runners = [to_host(init(ppo.seed_key(s), self.trainer.env_params)) for s in self.seeds]
+        return self.put_runner(self.stack(runners))
+
+    def put_runner(self, runner: ppo.RunnerState) -> ppo.RunnerState:
+        """Place a host runner state (e.g. restored from checkpoints) on the mesh."""
+        return jax.tree.map(lambda x, s: jax.device_put(np.asarray(x), s), runner, self.sharding)
+
+    def compile_updates(self, runner: ppo.RunnerState, n: int) -> Callable:
+        update = self.trainer.update
+
+        def run(r, env_params):
+            return jax.lax.scan(lambda c, _: update(c, env_params), r, None, length=n)
+
+        if self.batched:
+            run = jax.vmap(run, in_axes=(0, None))
+        compiled = (
+            jax.jit(run, in_shardings=(self.sharding, self.replicated), out_shardings=(self.sharding, self.replicated))
+            .lower(runner, self.env_params)
+            .compile()
+        )
+        env_params = self.env_params
+        return lambda r: compiled(r, env_params)
+
+    def seed_slice(self, tree: Any, i: int) -> Any:
+        """Seed ``i`` of a (host) tree with a leading seed axis (the tree itself for one seed)."""
+        return jax.tree.map(lambda x: x[i], tree) if self.batched else tree
+
+    def stack(self, trees: list[Any]) -> Any:
+        return jax.tree.map(lambda *xs: np.stack(xs), *trees) if self.batched else trees[0]

@@ -1,0 +1,134 @@
+"""Scaling out (quadjax.scaling, train.py --num-seeds/--devices/--coordinator): several seeds vmapped in one
+program equal the seeds run one by one; the env batch sharded over 2 (forced host) devices equals one device;
+a two-process ``jax.distributed`` run on loopback completes and agrees. Multi-device checks run in
+subprocesses (XLA_FLAGS must be set before JAX starts) so the rest of the suite keeps one device.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import socket
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from quadjax import checkpoint as ckpt
+
+REPO = Path(__file__).resolve().parents[1]
+SMOKE = REPO / "configs" / "smoke.yaml"
+TWO_UPDATES = ["--config", str(SMOKE), "--total-steps", "2048"]
+
+
+def _load_train_module():
+    spec = importlib.util.spec_from_file_location("train_script_scaling", REPO / "train.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+train_script = _load_train_module()
+
+
+def _close_trees(a, b, rtol=1e-4, atol=1e-5) -> None:
+    la, lb = jax.tree.leaves(a), jax.tree.leaves(b)
+    assert len(la) == len(lb)
+    for x, y in zip(la, lb, strict=True):
+        np.testing.assert_allclose(np.asarray(x, np.float64), np.asarray(y, np.float64), rtol=rtol, atol=atol)
+
+
+def _numbers(rows, keys=("loss_total", "loss_value", "reward_mean", "explained_variance")):
+    return np.asarray([[r[k] for k in keys] for r in rows], np.float64)
+
+
+def _env(devices: int | None = None) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(REPO), "QUADJAX_JAX_CACHE": str(REPO / ".jax_cache")}
+    env.pop("XLA_FLAGS", None)
+    if devices:
+        env["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={devices}"
+    return env
+
+
+def test_multi_seed_run_equals_the_seeds_one_by_one(tmp_path):
+    multi, one = tmp_path / "multi", tmp_path / "one"
+    assert train_script.main([*TWO_UPDATES, "--num-seeds", "2", "--out", str(multi)]) == 0
+    assert (multi / "learning_curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert train_script.main([*TWO_UPDATES, "--seed", "1", "--out", str(one)]) == 0
+    rows = train_script.read_metrics(multi / "seed_1")
+    assert [r["seed"] for r in rows] == [1, 1] and [r["update"] for r in rows] == [1, 2]
+    np.testing.assert_allclose(_numbers(rows), _numbers(train_script.read_metrics(one)), rtol=1e-4, atol=1e-5)
+    policy = ckpt.load_policy(multi / "seed_1" / ckpt.POLICY_FILE)
+    assert policy.config.seed == 1
+    _close_trees(policy.params, ckpt.load_policy(one).params)
+    assert ckpt.load_policy(multi / "seed_0").config.seed == 0
+
+
+SHARDED = textwrap.dedent("""
+    import json, sys
+    import jax, numpy as np
+    from quadjax import ppo, scaling
+    from quadjax.config import ConfigError, load_yaml
+    assert jax.device_count() == 2, jax.devices()
+    config = load_yaml(sys.argv[1])
+    trainer = ppo.make_trainer(config)
+    out = {}
+    for n in (1, 2):
+        scaled = scaling.ScaledTrainer(trainer, 1, scaling.make_mesh(n))
+        runner = scaled.init()
+        runner, metrics = scaled.compile_updates(runner, 2)(runner)
+        if n == 2:
+            assert len(runner.obs["nav"].sharding.device_set) == 2
+        out[n] = scaling.to_host((runner.train_state.params, metrics["loss_total"]))
+    for a, b in zip(jax.tree.leaves(out[1]), jax.tree.leaves(out[2])):
+        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
+    try:
+        scaling.ScaledTrainer(ppo.make_trainer(config.replace(num_envs=15, num_minibatches=1)), 1, scaling.make_mesh(2))
+    except ConfigError as err:
+        assert "num_envs 15" in str(err) and "2 devices" in str(err), err
+    else:
+        raise AssertionError("num_envs 15 over 2 devices accepted")
+    print("OK", json.dumps([float(x) for x in out[2][1]]))
+""")
+
+
+def test_sharded_training_over_two_devices_equals_one_device(tmp_path):
+    result = subprocess.run([sys.executable, "-c", SHARDED, str(SMOKE)], env=_env(2), capture_output=True,
+                            text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "OK" in result.stdout
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_two_process_distributed_run_agrees_with_one_process(tmp_path):
+    port = _free_port()
+    out = tmp_path / "dist"
+    cmd = [sys.executable, str(REPO / "train.py"), *TWO_UPDATES, "--out", str(out),
+           "--coordinator", f"127.0.0.1:{port}", "--num-processes", "2"]
+    procs = [subprocess.Popen([*cmd, "--process-id", str(i)], env=_env(), stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for i in range(2)]
+    logs = []
+    for p in procs:
+        try:
+            logs.append(p.communicate(timeout=300)[0])
+        except subprocess.TimeoutExpired:
+            for q in procs:
+                q.kill()
+            raise
+    assert all(p.returncode == 0 for p in procs), "\n----\n".join(x[-3000:] for x in logs)
+    assert "2 device(s) cpu over 2 processes" in logs[0]
+    single = tmp_path / "single"
+    assert train_script.main([*TWO_UPDATES, "--out", str(single)]) == 0
+    np.testing.assert_allclose(_numbers(train_script.read_metrics(out)),
+                               _numbers(train_script.read_metrics(single)), rtol=1e-4, atol=1e-5)
+    _close_trees(ckpt.load_policy(out).params, ckpt.load_policy(single).params)
+    json.dumps(logs)  # logs are plain text
