@@ -69,12 +69,23 @@ def check_divisible(num_envs: int, num_devices: int) -> None:
         )
 
 
+def put(x: Any, sharding: NamedSharding) -> jax.Array:
+    """A host value (the same on every process) laid out as ``sharding``; each process supplies its shards."""
+    x = np.asarray(x)
+    return jax.make_array_from_callback(x.shape, sharding, lambda index: x[index])
+
+
 def to_host(tree: Any) -> Any:
     """NumPy copy of a tree of (possibly sharded, possibly multi-process) arrays, on every process."""
     if jax.process_count() > 1:
         from jax.experimental import multihost_utils
 
-        return multihost_utils.process_allgather(tree, tiled=True)
+        def gather(x):
+            if isinstance(x, jax.Array) and x.is_fully_replicated:
+                return np.asarray(x.addressable_data(0))
+            return np.asarray(multihost_utils.process_allgather(x, tiled=True))
+
+        return jax.tree.map(gather, tree)
     return jax.tree.map(np.asarray, jax.device_get(tree))
 
 
@@ -105,7 +116,7 @@ class ScaledTrainer:
         return jnp.stack(keys) if self.batched else keys[0]
 
     def put_replicated(self, tree: Any) -> Any:
-        return jax.tree.map(lambda x: jax.device_put(np.asarray(x), self.replicated), tree)
+        return jax.tree.map(lambda x: put(x, self.replicated), tree)
 
     def _init_fn(self) -> Callable:
         init = self.trainer.init
@@ -140,7 +151,7 @@ class ScaledTrainer:
 
     def put_runner(self, runner: ppo.RunnerState) -> ppo.RunnerState:
         """Place a host runner state (e.g. restored from checkpoints) on the mesh."""
-        return jax.tree.map(lambda x, s: jax.device_put(np.asarray(x), s), runner, self.sharding)
+        return jax.tree.map(put, runner, self.sharding)
 
     def compile_updates(self, runner: ppo.RunnerState, n: int) -> Callable:
         update = self.trainer.update
