@@ -41,7 +41,10 @@ def _m(x: float | None) -> str:
 
 def markdown_table(rows: list[dict], controller: bool) -> str:
     if controller:
-        head = "| scenario | episodes | success | progression | APE | thesis success | thesis progression | thesis APE |"
+        head = (
+            "| scenario | episodes | success | progression | APE "
+            "| thesis success | thesis progression | thesis APE |"
+        )
         sep = "|---|---|---|---|---|---|---|---|"
     else:
         head = (

@@ -71,7 +71,8 @@ def make_episode_runner(env: QuadEnv, policy: PolicyFn, num_episodes: int, max_a
             obs, state, done, outcomes, i, key = carry
             key, k_pol, k_env = jax.random.split(key, 3)
             action = policy(obs, k_pol)
-            obs_new, state_new, _, term, trunc, info = step(jax.random.split(k_env, num_episodes), state, action, params)
+            env_keys = jax.random.split(k_env, num_episodes)
+            obs_new, state_new, _, term, trunc, info = step(env_keys, state, action, params)
             ended = (term | trunc) & ~done
             outcomes = {k: jnp.where(ended, info[k].astype(jnp.float32), v) for k, v in outcomes.items()}
             state = _freeze(done, state, state_new)

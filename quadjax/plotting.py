@@ -170,7 +170,8 @@ def flight_animation(
     ax.plot(*wps[-1, :2], "*", color="gold", mec="k", ms=14)
     (line,) = ax.plot([], [], color=OUTCOME_COLORS[outcome], lw=1.5)
     (dot,) = ax.plot([], [], "o", color="tab:blue")
-    allp = np.concatenate([pts[:, :2], pos[:, :2], (centers + radii[:, None])[:, :2], (centers - radii[:, None])[:, :2]])
+    extent = [pts[:, :2], pos[:, :2], (centers + radii[:, None])[:, :2], (centers - radii[:, None])[:, :2]]
+    allp = np.concatenate(extent)
     lo, hi = allp.min(0) - 5, allp.max(0) + 5
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
