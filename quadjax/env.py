@@ -225,6 +225,7 @@ class QuadEnv:
             acc = {
                 "reward": acc["reward"] + jnp.where(alive, r, 0.0),
                 "error": acc["error"] + jnp.where(alive, dist, 0.0),
+                "last_error": jnp.where(alive, dist, acc["last_error"]),
                 "collision": acc["collision"] | (alive & collided),
                 "diverged": acc["diverged"] | (alive & diverged),
                 "success": acc["success"] | (alive & success & ~crashed),
@@ -237,6 +238,7 @@ class QuadEnv:
         acc0 = {
             "reward": jnp.zeros((), jnp.float32),
             "error": jnp.zeros((), jnp.float32),
+            "last_error": jnp.zeros((), jnp.float32),
             "collision": false,
             "diverged": false,
             "success": false,
@@ -273,7 +275,7 @@ class QuadEnv:
             "timeout": truncated,
             "done": terminated | truncated,
             "progression": u_path / path.length,
-            "path_error": jnp.linalg.norm(qpath.evaluate(path, u_path)[0] - quad[0:3]),
+            "path_error": acc["last_error"],  # distance after the last applied sub-step
             "ape_m": new_state.path_error_sum / jnp.maximum(sim_step, 1).astype(jnp.float32),
             "episode_return": episode_return,
             "episode_length": new_state.agent_step,
