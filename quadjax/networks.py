@@ -38,8 +38,32 @@ ACTIVATIONS: dict[str, Callable[[jax.Array], jax.Array]] = {
 
 
 def orthogonal(scale: float) -> nn.initializers.Initializer:
-    """Orthogonal weights with gain ``scale`` (the Stable-Baselines3 / PureJaxRL initialisation)."""
-    return nn.initializers.orthogonal(scale)
+    """Orthogonal weights with gain ``scale`` (the Stable-Baselines3 / PureJaxRL initialisation).
+
+    Flax's initializer (QR of a Gaussian matrix) with one change: under ``vmap`` (several seeds initialised
+    at once, e.g. ``jax.vmap(make_train(config))(keys)``) the QR factorisations run one seed after another
+    (``lax.map``) instead of as one batched LAPACK call. On CPU, jaxlib 0.10.2's batched QR splits its batch
+    over the intra-op thread pool and waits for it; two such QRs running concurrently on a 2-thread pool
+    wait for each other forever (three vmapped 64 x 64 QRs in one jit reproduce it). Sequential QRs give the
+    same matrices, bit for bit, as initialising each seed alone, and cost nothing measurable.
+    """
+    base = nn.initializers.orthogonal(scale)
+
+    def init(key: jax.Array, shape, dtype=jnp.float32) -> jax.Array:
+        @jax.custom_batching.custom_vmap
+        def one(k):
+            return base(k, shape, dtype)
+
+        @one.def_vmap
+        def _seed_by_seed(axis_size, in_batched, k):
+            del axis_size
+            if not in_batched[0]:
+                return one(k), False
+            return jax.lax.map(one, k), True
+
+        return one(key)
+
+    return init
 
 
 def circular_pad(x: jax.Array, pad: int, wrap_rows: bool = True) -> jax.Array:

@@ -143,11 +143,12 @@ class ScaledTrainer:
         )
 
     def init(self) -> ppo.RunnerState:
-        """The initial runner state of every seed (`Trainer.init`, one compiled program for all seeds, so each
-        seed starts exactly as its single run), stacked and laid out on the mesh."""
-        init = jax.jit(self.trainer.init)
-        runners = [to_host(init(ppo.seed_key(s), self.trainer.env_params)) for s in self.seeds]
-        return self.put_runner(self.stack(runners))
+        """The initial runner state of every seed (`Trainer.init` vmapped over the seeds' keys, one compiled
+        program), laid out on the mesh. Each seed starts as its single run does (the network initialiser runs
+        seed by seed under vmap, see `quadjax.networks.orthogonal`)."""
+        keys = self._keys()
+        runner = jax.jit(self._init_fn())(keys, self.trainer.env_params)
+        return self.put_runner(to_host(runner))
 
     def put_runner(self, runner: ppo.RunnerState) -> ppo.RunnerState:
         """Place a host runner state (e.g. restored from checkpoints) on the mesh."""

@@ -174,3 +174,38 @@ def test_gradients_reach_every_parameter():
     grads = jax.grad(loss)(params)
     for path, g in jax.tree_util.tree_flatten_with_path(grads)[0]:
         assert np.any(np.asarray(g) != 0.0), jax.tree_util.keystr(path)
+
+
+VMAPPED_INIT = """
+import jax, jax.numpy as jnp, numpy as np
+from quadjax.networks import orthogonal
+init = orthogonal(np.sqrt(2.0))
+def three(key):  # three independent QRs per seed: deadlocks with flax's initializer on a 2-thread CPU pool
+    return [init(k, (64, 64)) for k in jax.random.split(key, 3)]
+keys = jax.random.split(jax.random.PRNGKey(0), 2)
+for _ in range(10):
+    batched = jax.jit(jax.vmap(three))(keys)
+nested = jax.jit(jax.vmap(jax.vmap(three)))(keys[None])
+for i in range(2):
+    for a, b, c in zip(batched, three(keys[i]), nested):
+        assert np.array_equal(np.asarray(a[i]), np.asarray(b)) and np.array_equal(np.asarray(c[0, i]), np.asarray(b))
+        q = np.asarray(b, np.float64) / np.sqrt(2.0)
+        assert np.allclose(q.T @ q, np.eye(64), atol=1e-5)
+print("OK")
+"""
+
+
+def test_orthogonal_init_under_vmap_finishes_and_equals_seed_by_seed():
+    """Several seeds initialised at once (``jax.vmap(make_train(config))(keys)``) must neither hang (jaxlib's
+    batched CPU QR deadlocks when two run at once; run in a subprocess so a regression fails, not hangs) nor
+    change the weights: each seed's are bit-identical to its own initialisation, and orthogonal."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ}
+    env.pop("XLA_FLAGS", None)
+    result = subprocess.run([sys.executable, "-c", VMAPPED_INIT], capture_output=True, text=True, timeout=120,
+                            env=env)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "OK" in result.stdout
