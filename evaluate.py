@@ -4,13 +4,16 @@
     python evaluate.py --suite unseen                # Table 4.3 with the policy shipped in the package
     python evaluate.py --suite all --policy runs/X --episodes 100 --json results.json --plots figs/
 
-Every row's episodes run batched (vmap) in one compiled program.
+Every row's episodes run batched (vmap) in one compiled program, split over the local devices (``--devices``)
+and, under ``jax.distributed`` (``--coordinator``), over every process's devices, as train.py splits its
+environments. Per-episode outcomes do not depend on the device count.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -83,7 +86,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--scenario-file", action="append", default=[], help="custom world (JSON/YAML); repeatable")
     p.add_argument("--json", dest="json_file", default=None, help="write the results as JSON")
     p.add_argument("--plots", default=None, help="directory for figures")
+    p.add_argument("--devices", type=int, default=None,
+                   help="devices the episodes are split over (default: all; episodes are padded to a multiple)")
+    p.add_argument("--coordinator", default=None, help="HOST:PORT of process 0 (multi-host, jax.distributed)")
+    p.add_argument("--num-processes", type=int, default=None)
+    p.add_argument("--process-id", type=int, default=None)
     args = p.parse_args(argv)
+    if args.devices is not None and args.devices < 1:
+        p.error(f"--devices {args.devices}: must be >= 1")
     if args.episodes < 1 or args.episodes > 100_000:
         p.error(f"--episodes {args.episodes}: allowed 1..100000")
     for f in args.scenario_file:
@@ -96,6 +106,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    from quadjax import devices as qdev
+    from quadjax.config import ConfigError
+
+    try:
+        qdev.initialize_distributed(args.coordinator, args.num_processes, args.process_id)  # before any JAX use
+        qdev.enable_compilation_cache(Path(__file__).resolve().parent / ".jax_cache")
+        mesh = qdev.make_mesh(args.devices)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    writer = jax.process_index() == 0  # in a multi-process run only process 0 prints tables and writes files
+    log = sys.stderr if writer else open(os.devnull, "w")  # noqa: SIM115
     import quadjax.env as qenv
 
     controller = args.suite == "controller"
@@ -118,10 +140,10 @@ def main(argv: list[str] | None = None) -> int:
         env = qenv.make(scenario)
         cap = env.default_params.scenarios.obstacle_capacity
         if cap not in runners:  # one compiled program per obstacle capacity
-            runners[cap] = make_episode_runner(env, policy, args.episodes)
+            runners[cap] = make_episode_runner(env, policy, args.episodes, mesh=mesh)
         t0 = time.time()
-        print(f"[{i + 1}/{len(worlds)}] {row_name}: {args.episodes} episodes ...", file=sys.stderr, flush=True)
-        outcomes = jax.device_get(runners[cap](jax.random.PRNGKey(args.seed + i), env.default_params))
+        print(f"[{i + 1}/{len(worlds)}] {row_name}: {args.episodes} episodes ...", file=log, flush=True)
+        outcomes = qdev.to_host(runners[cap](jax.random.PRNGKey(args.seed + i), env.default_params))
         name = CONTROLLER_ROW_NAMES.get(row_name, row_name) if controller else row_name
         row = summarize(outcomes, name)
         row["wall_s"] = round(time.time() - t0, 2)
@@ -129,19 +151,22 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"    success {row['success_rate']:.0%}  collision {row['collision_rate']:.0%}  "
             f"progression {row['progression']:.0%}  APE {row['ape_m']:.3f} m  ({row['wall_s']} s)",
-            file=sys.stderr,
+            file=log,
             flush=True,
         )
-        if args.plots:
+        if args.plots and writer:
             from quadjax.plotting import scenario_figures
 
             scenario_figures(env, policy, Path(args.plots), row_name, seed=args.seed + i)
 
+    if not writer:
+        return 0
+    where = qdev.describe(mesh) + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
     print(f"\npolicy: {policy_name}   episodes per row: {args.episodes}   seed: {args.seed}\n")
     print(markdown_table(rows, controller))
-    print(f"\nwall time {time.time() - t_all:.1f} s on {jax.devices()[0].platform}")
+    print(f"\nwall time {time.time() - t_all:.1f} s on {where}")
     if args.json_file:
-        out = {"policy": policy_name, "suite": args.suite, "seed": args.seed, "rows": rows}
+        out = {"policy": policy_name, "suite": args.suite, "seed": args.seed, "devices": where, "rows": rows}
         Path(args.json_file).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json_file).write_text(json.dumps(out, indent=2))
     if args.plots and not controller:

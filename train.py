@@ -26,6 +26,7 @@ import jax
 import numpy as np
 
 from quadjax import checkpoint as ckpt
+from quadjax import devices as qdev
 from quadjax import ppo
 from quadjax.config import ConfigError, TrainConfig, parse_train_args, save_yaml
 
@@ -33,13 +34,6 @@ METRICS_FILE = "metrics.jsonl"
 CURVE_FILE = "learning_curve.png"
 #: Metric keys that depend on wall-clock time (excluded when comparing runs for determinism).
 TIMING_KEYS = ("time_s", "agent_steps_per_s", "sim_steps_per_s", "eval_s")
-
-
-def enable_compilation_cache() -> None:
-    """Persistent XLA cache (``$QUADJAX_JAX_CACHE`` or ``.jax_cache`` next to this file): reruns skip compiling."""
-    cache = os.environ.get("QUADJAX_JAX_CACHE", str(Path(__file__).resolve().parent / ".jax_cache"))
-    if cache and not jax.config.jax_compilation_cache_dir:
-        jax.config.update("jax_compilation_cache_dir", cache)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -477,7 +471,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         scaling.initialize_distributed(args.coordinator, args.num_processes, args.process_id)  # before any JAX use
-        enable_compilation_cache()
+        qdev.enable_compilation_cache(Path(__file__).resolve().parent / ".jax_cache")
         return train(args.config, args.run_dir, args.resume, num_seeds=args.num_seeds, devices=args.devices)
     except (ConfigError, ckpt.CheckpointError) as err:
         print(f"train.py: error: {err}", file=sys.stderr)

@@ -1,7 +1,10 @@
 """Batched evaluation of a policy in a scenario (thesis 3.5: success, collision, progression, APE).
 
 All episodes of a row run together: `vmap` over episodes, stepped in a compiled `lax.while_loop` until every
-episode has ended (finished episodes are frozen by masking, no Python loop over steps).
+episode has ended (finished episodes are frozen by masking, no Python loop over steps). Given a device mesh
+(`quadjax.devices.make_mesh`), the episodes are split over its devices -- and over the processes of a
+``jax.distributed`` run -- exactly as training splits its environments; every episode's outcome is the same
+as on one device.
 """
 
 from __future__ import annotations
@@ -12,7 +15,9 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import Mesh
 
+from quadjax import devices as qdev
 from quadjax.env import EnvParams, QuadEnv
 
 # policy(obs_batch, key) -> actions (N, 2)
@@ -45,13 +50,26 @@ def _freeze(done: jax.Array, old, new):
     return jax.tree.map(sel, old, new)
 
 
-def make_episode_runner(env: QuadEnv, policy: PolicyFn, num_episodes: int, max_agent_steps: int | None = None):
+def make_episode_runner(
+    env: QuadEnv, policy: PolicyFn, num_episodes: int, max_agent_steps: int | None = None, mesh: Mesh | None = None
+):
     """Compiled ``run(key, params) -> outcomes`` for ``num_episodes`` batched episodes.
 
     ``outcomes`` maps each of `OUTCOME_KEYS` to an ``(num_episodes,)`` array taken on each episode's last step.
+    With a ``mesh`` the episode axis is sharded over its devices; the batch is padded to a multiple of the
+    device count with extra episodes that are dropped from ``outcomes``. Episode ``i`` draws the same keys for
+    any batch size (``jax.random.split`` is prefix-stable with partitionable threefry), so the outcomes equal
+    the unsharded run's for the same key.
     """
+    num_devices = 1 if mesh is None else mesh.devices.size
+    batch = -(-num_episodes // num_devices) * num_devices
     step = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))
     reset = jax.vmap(env.reset_env, in_axes=(0, None))
+
+    def shard(tree):
+        if mesh is None:
+            return tree
+        return jax.lax.with_sharding_constraint(tree, qdev.batch_sharded(mesh))
 
     def run(key: jax.Array, params: EnvParams) -> dict[str, jax.Array]:
         limit = max_agent_steps
@@ -59,9 +77,9 @@ def make_episode_runner(env: QuadEnv, policy: PolicyFn, num_episodes: int, max_a
             longest = jnp.ceil(params.max_sim_steps * jnp.max(params.scenarios.time_limit_scale)).astype(jnp.int32)
             limit = longest // params.sim_substeps + 1
         k_reset, k_loop = jax.random.split(key)
-        obs, state = reset(jax.random.split(k_reset, num_episodes), params)
-        outcomes = {k: jnp.zeros((num_episodes,), jnp.float32) for k in OUTCOME_KEYS}
-        done = jnp.zeros((num_episodes,), bool)
+        obs, state = shard(reset(jax.random.split(k_reset, batch), params))
+        outcomes = shard({k: jnp.zeros((batch,), jnp.float32) for k in OUTCOME_KEYS})
+        done = shard(jnp.zeros((batch,), bool))
 
         def cond(carry):
             _, _, done, _, i, _ = carry
@@ -71,8 +89,8 @@ def make_episode_runner(env: QuadEnv, policy: PolicyFn, num_episodes: int, max_a
             obs, state, done, outcomes, i, key = carry
             key, k_pol, k_env = jax.random.split(key, 3)
             action = policy(obs, k_pol)
-            env_keys = jax.random.split(k_env, num_episodes)
-            obs_new, state_new, _, term, trunc, info = step(env_keys, state, action, params)
+            env_keys = jax.random.split(k_env, batch)
+            obs_new, state_new, _, term, trunc, info = shard(step(env_keys, state, action, params))
             ended = (term | trunc) & ~done
             outcomes = {k: jnp.where(ended, info[k].astype(jnp.float32), v) for k, v in outcomes.items()}
             state = _freeze(done, state, state_new)
@@ -87,9 +105,18 @@ def make_episode_runner(env: QuadEnv, policy: PolicyFn, num_episodes: int, max_a
         ape = state.path_error_sum / jnp.maximum(state.sim_step, 1)
         outcomes["progression"] = jnp.where(unfinished, prog, outcomes["progression"])
         outcomes["ape_m"] = jnp.where(unfinished, ape, outcomes["ape_m"])
-        return outcomes
+        return {k: v[:num_episodes] for k, v in outcomes.items()}
 
-    return jax.jit(run)
+    if mesh is None:
+        return jax.jit(run)
+    # Outcomes come back replicated (a few numbers per episode), so every process of a multi-host run has all.
+    rep = qdev.replicated(mesh)
+    compiled = jax.jit(run, in_shardings=(rep, rep), out_shardings=rep)
+
+    def run_sharded(key: jax.Array, params: EnvParams) -> dict[str, jax.Array]:
+        return compiled(qdev.put_replicated(key, mesh), qdev.put_replicated(params, mesh))
+
+    return run_sharded
 
 
 def summarize(outcomes: dict[str, Any], scenario: str) -> dict[str, Any]:

@@ -103,6 +103,47 @@ def test_sharded_training_over_two_devices_equals_one_device(tmp_path):
     assert "OK" in result.stdout
 
 
+EVALUATE_SHARDED = textwrap.dedent("""
+    import json, sys
+    import jax, numpy as np
+    sys.path.insert(0, sys.argv[1])
+    import evaluate
+    import quadjax.env as qenv
+    from quadjax import devices as qdev, evaluation, scenarios as qscen
+    from quadjax.policy import load_policy_fn
+    assert jax.device_count() == 2, jax.devices()
+    world, out = sys.argv[2], sys.argv[3]
+    env = qenv.make(qscen.load_world_file(world))
+    _, policy = load_policy_fn(None)  # the shipped policy: a network under the sharded loop
+    key = jax.random.PRNGKey(7)
+    one = evaluation.make_episode_runner(env, policy, 5)(key, env.default_params)
+    two = evaluation.make_episode_runner(env, policy, 5, mesh=qdev.make_mesh(2))(key, env.default_params)
+    for k in evaluation.OUTCOME_KEYS:  # 5 episodes padded to 6 over 2 devices: the same 5 episodes
+        a, b = np.asarray(one[k]), np.asarray(two[k])
+        assert a.shape == b.shape == (5,), (k, a.shape, b.shape)
+        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4, err_msg=k)
+    assert np.asarray(one["sim_steps"]).min() > 100  # the episodes really flew
+    assert len(two["success"].sharding.device_set) == 2
+    args = ["--suite", "custom", "--scenario-file", world, "--episodes", "5", "--seed", "7"]
+    assert evaluate.main([*args, "--devices", "2", "--json", out]) == 0
+    data = json.load(open(out))
+    assert data["devices"] == "2 x cpu", data["devices"]
+    assert evaluate.main([*args, "--devices", "3"]) == 2
+    print("OK")
+""")
+
+
+def test_sharded_evaluation_over_two_devices_equals_one_device(tmp_path, capsys):
+    world = tmp_path / "short.json"
+    world.write_text(json.dumps({"waypoints": [[0, 0, 0], [12, 0.5, 0], [24, 0, 0]],
+                                 "obstacles": [{"center": [12, 1, 0], "radius": 3}], "start_noise_m": 1}))
+    result = subprocess.run([sys.executable, "-c", EVALUATE_SHARDED, str(REPO), str(world), str(tmp_path / "r.json")],
+                            env=_env(2), capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "OK" in result.stdout
+    assert "--devices 3: must be in [1, 2]" in result.stderr
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
