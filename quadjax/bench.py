@@ -1,6 +1,8 @@
-"""Benchmarks: ``python -m quadjax.bench {sim,env,train} --num-envs N [--json]``.
+"""Benchmarks: ``python -m quadjax.bench {sim,env,train,all} [--num-envs N] [--json]``.
 
-Prints simulator, environment or full-training throughput (steps per second, compile seconds, device).
+Prints simulator, environment or full-training throughput (steps per second, compile seconds, device);
+``all`` runs the three with their defaults and prints simulator steps/s, agent steps/s and training
+steps/s in one object. The measurements live in `quadjax.benchmark`.
 """
 
 from __future__ import annotations
@@ -17,9 +19,11 @@ def main(argv: list[str] | None = None) -> int:
         ("sim", "simulator: RK4 + controller + path projection + LiDAR at the agent rate"),
         ("env", "environment with random actions and auto-reset"),
         ("train", "full PPO iterations (rollout + update)"),
+        ("all", "sim, env and train with their default sizes, one JSON object"),
     ):
         s = sub.add_parser(name, help=help_)
-        s.add_argument("--num-envs", type=int, default=512 if name != "train" else 64)
+        if name != "all":
+            s.add_argument("--num-envs", type=int, default=512 if name != "train" else 64)
         s.add_argument("--json", action="store_true", help="print one JSON object")
         if name in ("sim", "env"):
             s.add_argument("--scenario", default="expert")
@@ -34,8 +38,12 @@ def main(argv: list[str] | None = None) -> int:
             s.add_argument("--num-seeds", type=int, default=1, help="seeds vmapped in one program")
             s.add_argument("--devices", type=int, default=None, help="devices the env batch is sharded over (all)")
     args = p.parse_args(argv)
-    if args.num_envs < 1:
+    if getattr(args, "num_envs", 1) < 1:
         p.error(f"--num-envs {args.num_envs}: must be >= 1")
+    if getattr(args, "num_seeds", 1) < 1:
+        p.error(f"--num-seeds {args.num_seeds}: must be >= 1")
+    if getattr(args, "devices", None) is not None and args.devices < 1:
+        p.error(f"--devices {args.devices}: must be >= 1")
 
     from quadjax import benchmark
 
@@ -43,80 +51,17 @@ def main(argv: list[str] | None = None) -> int:
         res = benchmark.bench_sim(args.num_envs, args.scenario, args.agent_steps)
     elif args.what == "env":
         res = benchmark.bench_env(args.num_envs, args.scenario, args.agent_steps, batched_reset=not args.per_env_reset)
+    elif args.what == "train":
+        res = benchmark.bench_train(args.num_envs, args.config, args.updates, args.num_steps, args.scenario,
+                                    num_seeds=args.num_seeds, devices=args.devices)
     else:
-        res = bench_train(args.num_envs, args.config, args.updates, args.num_steps, args.scenario,
-                          num_seeds=args.num_seeds, devices=args.devices)
+        res = benchmark.bench_all()
     if args.json:
         print(json.dumps(res))
     else:
         for k, v in res.items():
             print(f"{k:>20}: {v:,.1f}" if isinstance(v, float) else f"{k:>20}: {v}")
     return 0
-
-
-def bench_train(
-    num_envs: int,
-    config_file: str | None = None,
-    updates: int = 2,
-    num_steps: int | None = None,
-    scenario: str | None = None,
-    num_seeds: int = 1,
-    devices: int | None = None,
-) -> dict:
-    """Full PPO iterations (rollout + GAE + epochs of minibatch updates) of the training program.
-
-    The config is ``config_file`` (default configs/default.yaml) with ``num_envs`` (and optionally
-    ``num_steps`` / ``scenario``) replaced. ``compile_s`` is the XLA compilation of one update (the program
-    train.py calls; ``init_s`` covers building the initial runner state); after one warm-up update,
-    ``updates`` updates are timed. ``num_seeds`` seeds run vmapped and the env batch is sharded over
-    ``devices`` devices (default all) exactly as in train.py; ``agent_steps_per_s`` counts all seeds.
-    """
-    import time
-    from pathlib import Path
-
-    import jax
-
-    from quadjax import ppo, scaling
-    from quadjax.config import TrainConfig, default_config_path, load_yaml
-
-    path = Path(config_file) if config_file else default_config_path()
-    config = load_yaml(path) if path else TrainConfig()
-    changes: dict = {"num_envs": num_envs}
-    if num_steps is not None:
-        changes["num_steps"] = num_steps
-    if scenario is not None:
-        changes["scenario"] = scenario
-    steps = changes.get("num_steps", config.num_steps)
-    changes["total_steps"] = max(config.total_steps, num_envs * steps)
-    config = config.replace(**changes)
-    trainer = ppo.make_trainer(config)
-    scaled = scaling.ScaledTrainer(trainer, num_seeds, scaling.make_mesh(devices))
-    t0 = time.perf_counter()
-    runner = jax.block_until_ready(scaled.init())
-    init_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    step = scaled.compile_updates(runner, 1)
-    compile_s = time.perf_counter() - t0
-    runner, _ = jax.block_until_ready(step(runner))  # warm-up
-    t0 = time.perf_counter()
-    for _ in range(updates):
-        runner, metrics = step(runner)
-    jax.block_until_ready(metrics)
-    dt = time.perf_counter() - t0
-    agent_steps = updates * config.batch_size * num_seeds
-    d = scaled.mesh.devices.flat[0]
-    return {
-        "agent_steps_per_s": agent_steps / dt,
-        "sim_steps_per_s": agent_steps * getattr(trainer.env, "num_sim_substeps", 1) / dt,
-        "num_envs": num_envs,
-        "num_steps": config.num_steps,
-        "scenario": config.scenario,
-        "compile_s": compile_s,
-        "init_s": init_s,
-        "num_seeds": num_seeds,
-        "devices": scaled.num_devices,
-        "device": f"{scaled.num_devices} x {d.platform}:{getattr(d, 'device_kind', '')}".rstrip(":"),
-    }
 
 
 if __name__ == "__main__":

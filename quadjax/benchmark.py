@@ -1,4 +1,4 @@
-"""Throughput measurements behind ``python -m quadjax.bench`` (simulator and environment).
+"""Throughput measurements behind ``python -m quadjax.bench``: simulator, environment, full training.
 
 Each measurement compiles once, warms up, then times a fixed number of compiled iterations; compilation
 time is reported separately. Figures are steps per second of wall-clock time on the local device.
@@ -13,11 +13,12 @@ import jax
 import jax.numpy as jnp
 
 import quadjax.env as qenv
+from quadjax import devices as qdev
 
 
 def _device() -> str:
-    d = jax.devices()[0]
-    return f"{d.platform}:{getattr(d, 'device_kind', '')}".rstrip(":")
+    """The device the single-device measurements run on (``"1 x cpu"``)."""
+    return qdev.describe(qdev.make_mesh(1))
 
 
 def _time_scan(fn, carry, repeats: int) -> tuple[float, float, Any]:
@@ -87,4 +88,81 @@ def bench_env(
         "auto_reset": "batched" if batched_reset else "per-env",
         "compile_s": compile_s,
         "device": _device(),
+    }
+
+
+def bench_train(
+    num_envs: int,
+    config_file: str | None = None,
+    updates: int = 2,
+    num_steps: int | None = None,
+    scenario: str | None = None,
+    num_seeds: int = 1,
+    devices: int | None = None,
+) -> dict:
+    """Full PPO iterations (rollout + GAE + epochs of minibatch updates) of the training program.
+
+    The config is ``config_file`` (default configs/default.yaml) with ``num_envs`` (and optionally
+    ``num_steps`` / ``scenario``) replaced. ``compile_s`` is the XLA compilation of one update (the program
+    train.py calls; ``init_s`` covers building the initial runner state); after one warm-up update,
+    ``updates`` updates are timed. ``num_seeds`` seeds run vmapped and the env batch is sharded over
+    ``devices`` devices (default all) exactly as in train.py; ``agent_steps_per_s`` counts all seeds.
+    """
+    from pathlib import Path
+
+    from quadjax import ppo, scaling
+    from quadjax.config import TrainConfig, default_config_path, load_yaml
+
+    path = Path(config_file) if config_file else default_config_path()
+    config = load_yaml(path) if path else TrainConfig()
+    changes: dict = {"num_envs": num_envs}
+    if num_steps is not None:
+        changes["num_steps"] = num_steps
+    if scenario is not None:
+        changes["scenario"] = scenario
+    steps = changes.get("num_steps", config.num_steps)
+    changes["total_steps"] = max(config.total_steps, num_envs * steps)
+    config = config.replace(**changes)
+    trainer = ppo.make_trainer(config)
+    scaled = scaling.ScaledTrainer(trainer, num_seeds, scaling.make_mesh(devices))
+    t0 = time.perf_counter()
+    runner = jax.block_until_ready(scaled.init())
+    init_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    step = scaled.compile_updates(runner, 1)
+    compile_s = time.perf_counter() - t0
+    runner, _ = jax.block_until_ready(step(runner))  # warm-up
+    t0 = time.perf_counter()
+    for _ in range(updates):
+        runner, metrics = step(runner)
+    jax.block_until_ready(metrics)
+    dt = time.perf_counter() - t0
+    agent_steps = updates * config.batch_size * num_seeds
+    return {
+        "agent_steps_per_s": agent_steps / dt,
+        "sim_steps_per_s": agent_steps * getattr(trainer.env, "num_sim_substeps", 1) / dt,
+        "num_envs": num_envs,
+        "num_steps": config.num_steps,
+        "scenario": config.scenario,
+        "compile_s": compile_s,
+        "init_s": init_s,
+        "num_seeds": num_seeds,
+        "devices": scaled.num_devices,
+        "device": qdev.describe(scaled.mesh),
+    }
+
+
+def bench_all() -> dict:
+    """The three headline figures with their defaults: simulator steps/s (`bench_sim`, expert, 512 envs),
+    environment agent steps/s (`bench_env`, random actions, auto-reset, 512 envs) and training agent
+    steps/s (`bench_train`, default config, 64 envs), plus each measurement's details."""
+    sim, env, train = bench_sim(512), bench_env(512), bench_train(64)
+    return {
+        "sim_steps_per_s": sim["sim_steps_per_s"],
+        "agent_steps_per_s": env["agent_steps_per_s"],
+        "train_agent_steps_per_s": train["agent_steps_per_s"],
+        "device": train["device"],
+        "sim": sim,
+        "env": env,
+        "train": train,
     }

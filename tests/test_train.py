@@ -276,7 +276,7 @@ def test_ctrl_c_saves_a_checkpoint_and_the_run_resumes(tmp_path):
 
 
 def test_bench_train_reports_throughput():
-    from quadjax.bench import bench_train
+    from quadjax.benchmark import bench_train
 
     result = bench_train(16, str(SMOKE), updates=1)  # the smoke program: compiled already (cache)
     assert set(result) >= {"agent_steps_per_s", "sim_steps_per_s", "num_envs", "compile_s", "device"}

@@ -1,0 +1,32 @@
+"""The benchmark command (``python -m quadjax.bench``): JSON output with the device, bad sizes rejected."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from quadjax import bench
+
+
+def test_bench_sim_prints_one_json_object(capsys):
+    assert bench.main(["sim", "--num-envs", "2", "--agent-steps", "2", "--scenario", "beginner", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["num_envs"] == 2 and result["scenario"] == "beginner"
+    assert result["sim_steps_per_s"] == pytest.approx(10 * result["agent_steps_per_s"])
+    assert result["sim_steps_per_s"] > 0 and result["device"].startswith("1 x ")
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["sim", "--num-envs", "0"], "--num-envs 0: must be >= 1"),
+        (["train", "--num-seeds", "0"], "--num-seeds 0: must be >= 1"),
+        (["train", "--devices", "0"], "--devices 0: must be >= 1"),
+    ],
+)
+def test_bench_rejects_bad_sizes_before_compiling(argv, message, capsys):
+    with pytest.raises(SystemExit) as exc:
+        bench.main(argv)
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
