@@ -94,29 +94,49 @@ def _duration(seconds: float) -> str:
 
 
 class StopFlag:
-    """SIGINT handler: the first Ctrl-C asks for a clean stop, the second raises KeyboardInterrupt."""
+    """SIGINT/SIGTERM handler: the first signal asks for a clean stop (finish the chunk, save a checkpoint),
+    a second Ctrl-C raises KeyboardInterrupt. SIGTERM is what SLURM and most schedulers send before they
+    kill a job, so a preempted run keeps its progress.
+
+    In a ``jax.distributed`` run the signal may reach one process only (a Ctrl-C in one terminal, ``kill``
+    of one task); `agreed` makes every process stop after the same chunk, since the next update and the
+    checkpoint are collectives that all processes must enter.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self):
         self.requested = False
-        self._previous = None
+        self._previous: dict = {}
 
     def __enter__(self):
-        try:
-            self._previous = signal.signal(signal.SIGINT, self._handle)
-        except ValueError:  # not the main thread: no handler, KeyboardInterrupt behaves as usual
-            self._previous = None
+        for sig in self.SIGNALS:
+            try:
+                self._previous[sig] = signal.signal(sig, self._handle)
+            except ValueError:  # not the main thread: no handler, KeyboardInterrupt behaves as usual
+                pass
         return self
 
     def _handle(self, signum, frame):
-        if self.requested:
+        if self.requested and signum == signal.SIGINT:
             raise KeyboardInterrupt
         self.requested = True
-        print("\ninterrupt: finishing this chunk, then saving a checkpoint (Ctrl-C again to abort)",
-              file=sys.stderr, flush=True)
+        print(f"\n{signal.Signals(signum).name}: finishing this chunk, then saving a checkpoint"
+              + (" (Ctrl-C again to abort)" if signum == signal.SIGINT else ""), file=sys.stderr, flush=True)
+
+    def agreed(self) -> bool:
+        """Whether any process asked to stop (a tiny all-gather when there are several processes)."""
+        if jax.process_count() == 1:
+            return self.requested
+        from jax.experimental import multihost_utils
+
+        flags = multihost_utils.process_allgather(np.asarray([self.requested], np.int32))
+        return bool(np.any(flags))
 
     def __exit__(self, *exc):
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
+        for sig, previous in self._previous.items():
+            if previous is not None:
+                signal.signal(sig, previous)
         return False
 
 
@@ -290,7 +310,7 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False, log=print, n
             if done < trainer.num_updates:
                 step_fn(min(chunk, trainer.num_updates - done))
             log(f"setup took {time.perf_counter() - t0:.1f} s")
-            while done < trainer.num_updates and not stop.requested:
+            while done < trainer.num_updates and not stop.agreed():
                 n = min(chunk, trainer.num_updates - done)
                 fn = step_fn(n)
                 c0 = time.perf_counter()
@@ -327,7 +347,7 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False, log=print, n
                 progress.update(done, rate, last_row, final=done >= trainer.num_updates)
                 if config.checkpoint_every and done - last_saved >= config.checkpoint_every:
                     save()
-            if done < trainer.num_updates:  # stopped by Ctrl-C
+            if done < trainer.num_updates:  # stopped by Ctrl-C / SIGTERM (on any process)
                 save()
                 log(f"\nstopped after update {done}/{trainer.num_updates}; checkpoint saved. "
                     f"Continue with: python train.py --resume {run_dir}")

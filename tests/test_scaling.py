@@ -9,10 +9,12 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import signal
 import socket
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import jax
@@ -150,26 +152,63 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_two_process_distributed_run_agrees_with_one_process(tmp_path):
-    port = _free_port()
-    out = tmp_path / "dist"
-    cmd = [sys.executable, str(REPO / "train.py"), *TWO_UPDATES, "--out", str(out),
-           "--coordinator", f"127.0.0.1:{port}", "--num-processes", "2"]
-    procs = [subprocess.Popen([*cmd, "--process-id", str(i)], env=_env(), stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True) for i in range(2)]
+def _launch_two_processes(args: list[str]) -> list[subprocess.Popen]:
+    cmd = [sys.executable, str(REPO / "train.py"), *args, "--coordinator", f"127.0.0.1:{_free_port()}",
+           "--num-processes", "2"]
+    return [subprocess.Popen([*cmd, "--process-id", str(i)], env=_env(), stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True) for i in range(2)]
+
+
+def _wait_all(procs: list[subprocess.Popen], timeout: float = 300) -> list[str]:
     logs = []
     for p in procs:
         try:
-            logs.append(p.communicate(timeout=300)[0])
+            logs.append(p.communicate(timeout=timeout)[0])
         except subprocess.TimeoutExpired:
             for q in procs:
                 q.kill()
             raise
+    return logs
+
+
+def test_two_process_run_stops_together_resumes_and_agrees_with_one_process(tmp_path):
+    """Two ``jax.distributed`` processes on loopback train one run; Ctrl-C reaching only process 1 stops
+    both after the same update with a checkpoint (no process left waiting in a collective); both resume it;
+    the result equals one process running the same number of updates."""
+    out = tmp_path / "dist"
+    procs = _launch_two_processes([*TWO_UPDATES, "--total-steps", str(1024 * 10_000), "--checkpoint-every", "0",
+                                   "--out", str(out)])
+    try:
+        deadline = time.monotonic() + 240
+        while not train_script.read_metrics(out):
+            if any(p.poll() is not None for p in procs):
+                raise AssertionError("a process ended before training:\n" + "\n----\n".join(
+                    x[-3000:] for x in _wait_all(procs)))
+            if time.monotonic() > deadline:
+                for p in procs:
+                    p.kill()
+                raise AssertionError("the two processes did not start training:\n" + "\n----\n".join(
+                    x[-3000:] for x in _wait_all(procs)))
+            time.sleep(0.2)
+        procs[1].send_signal(signal.SIGINT)
+        logs = _wait_all(procs, timeout=120)
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+    assert [p.returncode for p in procs] == [130, 130], "\n----\n".join(x[-3000:] for x in logs)
+    assert "2 device(s) cpu over 2 processes" in logs[0] and "checkpoint saved" in logs[0]
+    done = ckpt.read(out)["meta"]["update"]
+    assert done >= 1 and [r["update"] for r in train_script.read_metrics(out)][-1] == done
+
+    total = ["--total-steps", str(1024 * (done + 1))]
+    procs = _launch_two_processes(["--resume", str(out), *total])
+    logs = _wait_all(procs)
     assert all(p.returncode == 0 for p in procs), "\n----\n".join(x[-3000:] for x in logs)
-    assert "2 device(s) cpu over 2 processes" in logs[0]
+    assert f"resuming from update {done}" in logs[0]
     single = tmp_path / "single"
-    assert train_script.main([*TWO_UPDATES, "--out", str(single)]) == 0
-    np.testing.assert_allclose(_numbers(train_script.read_metrics(out)),
-                               _numbers(train_script.read_metrics(single)), rtol=1e-4, atol=1e-5)
+    assert train_script.main([*TWO_UPDATES, *total, "--out", str(single)]) == 0
+    rows = train_script.read_metrics(out)
+    assert [r["update"] for r in rows] == list(range(1, done + 2))
+    np.testing.assert_allclose(_numbers(rows), _numbers(train_script.read_metrics(single)), rtol=1e-4, atol=1e-5)
     _close_trees(ckpt.load_policy(out).params, ckpt.load_policy(single).params)
-    json.dumps(logs)  # logs are plain text
