@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import random
 import signal
 import socket
 import subprocess
@@ -147,9 +148,20 @@ def test_sharded_evaluation_over_two_devices_equals_one_device(tmp_path, capsys)
 
 
 def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    """A free port below Linux's ephemeral range (32768-60999). A port from the ephemeral range (what binding
+    port 0 returns) can be taken, before process 0 listens on it, by the local end of another connection --
+    even process 1's own connection attempt to it (a TCP self-connect): process 0 then cannot bind and
+    process 1 waits on itself."""
+    rng = random.Random()
+    for _ in range(200):
+        port = rng.randrange(20_000, 32_000)
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+            return port
+    raise RuntimeError("no free port in 20000-32000")
 
 
 def _launch_two_processes(args: list[str]) -> list[subprocess.Popen]:
