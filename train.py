@@ -254,7 +254,16 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False, log=print, n
     )
     t0 = time.perf_counter()
     checkpoints = [d / ckpt.CHECKPOINT_FILE for d in dirs]
-    if resume and all(p.exists() for p in checkpoints):
+    have_checkpoints = all(p.exists() for p in checkpoints)
+    if resume and jax.process_count() > 1:  # every process must take the same branch (SPMD)
+        from jax.experimental import multihost_utils
+
+        seen = np.asarray(multihost_utils.process_allgather(np.asarray([have_checkpoints], np.int32))).reshape(-1)
+        if seen.min() != seen.max():
+            missing = [i for i, x in enumerate(seen) if not x]
+            raise ConfigError(f"--resume {run_dir}: process(es) {missing} do not see the checkpoints; the run "
+                              "directory must be on a file system every process shares")
+    if resume and have_checkpoints:
         runners, wall = [], 0.0
         for path, s in zip(checkpoints, seeds, strict=True):
             template = jax.eval_shape(trainer.init, ppo.seed_key(s))

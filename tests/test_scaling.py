@@ -224,3 +224,22 @@ def test_two_process_run_stops_together_resumes_and_agrees_with_one_process(tmp_
     assert [r["update"] for r in rows] == list(range(1, done + 2))
     np.testing.assert_allclose(_numbers(rows), _numbers(train_script.read_metrics(single)), rtol=1e-4, atol=1e-5)
     _close_trees(ckpt.load_policy(out).params, ckpt.load_policy(single).params)
+
+
+def test_two_process_resume_refuses_a_run_directory_only_one_process_sees(tmp_path):
+    """Multi-process --resume needs the run directory on a shared file system: when process 1 does not see the
+    checkpoint that process 0 sees, both stop with the reason (instead of process 1 starting afresh and the
+    two waiting on each other in different programs)."""
+    seen, unseen = tmp_path / "seen", tmp_path / "unseen"
+    assert train_script.main([*TWO_UPDATES, "--total-steps", "1024", "--out", str(seen)]) == 0
+    unseen.mkdir()
+    (unseen / "config.yaml").write_text((seen / "config.yaml").read_text())
+    port = _free_port()
+    procs = [subprocess.Popen([sys.executable, str(REPO / "train.py"), "--resume", str(d), "--total-steps", "2048",
+                               "--coordinator", f"127.0.0.1:{port}", "--num-processes", "2", "--process-id", str(i)],
+                              env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+             for i, d in enumerate((seen, unseen))]
+    logs = _wait_all(procs, timeout=240)
+    assert [p.returncode for p in procs] == [2, 2], "\n----\n".join(x[-3000:] for x in logs)
+    for log in logs:
+        assert "process(es) [1] do not see the checkpoints" in log and "shares" in log
