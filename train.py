@@ -397,6 +397,16 @@ def _rolling(xs, ws, window: int):
     return out
 
 
+def _steps_axes(axes, last_step: float) -> None:
+    """Every panel on the same agent-step range, ticks as 200k / 1.5M (plain integers overlap)."""
+    from matplotlib.ticker import EngFormatter, MaxNLocator
+
+    for ax in axes.flat:
+        ax.set_xlim(0, max(last_step, 1))
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+
+
 def plot_learning_curve(rows: list[dict], path: Path, title: str = "") -> None:
     import matplotlib
 
@@ -450,6 +460,7 @@ def plot_learning_curve(rows: list[dict], path: Path, title: str = "") -> None:
     ax.plot(steps, [100 * (x or 0) for x in series("loss_approx_kl")], lw=1, label="100 x approx KL")
     ax.set(title="policy", xlabel="agent steps")
     ax.legend(fontsize=8)
+    _steps_axes(axes, steps[-1])
     fig.suptitle(f"PPO training {title}")
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -489,6 +500,7 @@ def plot_seed_curves(runs: list[list[dict]], path: Path, seeds: list[int], title
             ax.fill_between(steps, mean - std, mean + std, alpha=0.3, label="+- std")
             ax.set(title=name, xlabel="agent steps")
             ax.legend(fontsize=8)
+        _steps_axes(axes, steps[-1])
     fig.suptitle(f"PPO training {title} (seeds {seeds[0]}..{seeds[-1]})")
     fig.savefig(path, dpi=110)
     plt.close(fig)
