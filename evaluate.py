@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -117,7 +116,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     writer = jax.process_index() == 0  # in a multi-process run only process 0 prints tables and writes files
-    log = sys.stderr if writer else open(os.devnull, "w")  # noqa: SIM115
+
+    def progress(message: str) -> None:
+        if writer:
+            print(message, file=sys.stderr, flush=True)
+
     import quadjax.env as qenv
 
     controller = args.suite == "controller"
@@ -142,17 +145,15 @@ def main(argv: list[str] | None = None) -> int:
         if cap not in runners:  # one compiled program per obstacle capacity
             runners[cap] = make_episode_runner(env, policy, args.episodes, mesh=mesh)
         t0 = time.time()
-        print(f"[{i + 1}/{len(worlds)}] {row_name}: {args.episodes} episodes ...", file=log, flush=True)
+        progress(f"[{i + 1}/{len(worlds)}] {row_name}: {args.episodes} episodes ...")
         outcomes = qdev.to_host(runners[cap](jax.random.PRNGKey(args.seed + i), env.default_params))
         name = CONTROLLER_ROW_NAMES.get(row_name, row_name) if controller else row_name
         row = summarize(outcomes, name)
         row["wall_s"] = round(time.time() - t0, 2)
         rows.append(row)
-        print(
+        progress(
             f"    success {row['success_rate']:.0%}  collision {row['collision_rate']:.0%}  "
-            f"progression {row['progression']:.0%}  APE {row['ape_m']:.3f} m  ({row['wall_s']} s)",
-            file=log,
-            flush=True,
+            f"progression {row['progression']:.0%}  APE {row['ape_m']:.3f} m  ({row['wall_s']} s)"
         )
         if args.plots and writer:
             from quadjax.plotting import scenario_figures

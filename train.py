@@ -126,12 +126,7 @@ class StopFlag:
 
     def agreed(self) -> bool:
         """Whether any process asked to stop (a tiny all-gather when there are several processes)."""
-        if jax.process_count() == 1:
-            return self.requested
-        from jax.experimental import multihost_utils
-
-        flags = multihost_utils.process_allgather(np.asarray([self.requested], np.int32))
-        return bool(np.any(flags))
+        return bool(qdev.process_flags(self.requested).any())
 
     def __exit__(self, *exc):
         for sig, previous in self._previous.items():
@@ -255,11 +250,9 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False, log=print, n
     t0 = time.perf_counter()
     checkpoints = [d / ckpt.CHECKPOINT_FILE for d in dirs]
     have_checkpoints = all(p.exists() for p in checkpoints)
-    if resume and jax.process_count() > 1:  # every process must take the same branch (SPMD)
-        from jax.experimental import multihost_utils
-
-        seen = np.asarray(multihost_utils.process_allgather(np.asarray([have_checkpoints], np.int32))).reshape(-1)
-        if seen.min() != seen.max():
+    if resume:  # every process must take the same branch (SPMD)
+        seen = qdev.process_flags(have_checkpoints)
+        if seen.any() and not seen.all():
             missing = [i for i, x in enumerate(seen) if not x]
             raise ConfigError(f"--resume {run_dir}: process(es) {missing} do not see the checkpoints; the run "
                               "directory must be on a file system every process shares")

@@ -80,6 +80,15 @@ def to_host(tree: Any) -> Any:
     return jax.tree.map(np.asarray, jax.device_get(tree))
 
 
+def process_flags(flag: bool) -> np.ndarray:
+    """``flag`` of every process, indexed by process (a tiny all-gather when there are several processes)."""
+    if jax.process_count() == 1:
+        return np.asarray([flag])
+    from jax.experimental import multihost_utils
+
+    return np.asarray(multihost_utils.process_allgather(np.asarray([flag], np.int32))).reshape(-1).astype(bool)
+
+
 def replicated(mesh: Mesh) -> NamedSharding:
     return NamedSharding(mesh, PartitionSpec())
 

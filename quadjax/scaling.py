@@ -50,7 +50,6 @@ class ScaledTrainer:
         self.seeds = [trainer.config.seed + i for i in range(num_seeds)]
         self.replicated = NamedSharding(self.mesh, PartitionSpec())
         self.env_params = self.put_replicated(trainer.env_params)
-        self.keys = self.put_replicated(self._keys())
         self.sharding = self._runner_sharding()
 
     def _keys(self) -> jax.Array:
@@ -65,7 +64,7 @@ class ScaledTrainer:
         return jax.vmap(init, in_axes=(0, None)) if self.batched else init
 
     def _runner_sharding(self) -> ppo.RunnerState:
-        shapes = jax.eval_shape(self._init_fn(), self.keys, self.env_params)
+        shapes = jax.eval_shape(self._init_fn(), self._keys(), self.trainer.env_params)
         lead = 1 if self.batched else 0
         num_envs = self.trainer.config.num_envs
 

@@ -6,7 +6,6 @@ subprocesses (XLA_FLAGS must be set before JAX starts) so the rest of the suite 
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import random
@@ -16,26 +15,16 @@ import subprocess
 import sys
 import textwrap
 import time
-from pathlib import Path
 
 import jax
 import numpy as np
+from train_support import REPO, SMOKE, train_script
 
 from quadjax import checkpoint as ckpt
 
-REPO = Path(__file__).resolve().parents[1]
-SMOKE = REPO / "configs" / "smoke.yaml"
 TWO_UPDATES = ["--config", str(SMOKE), "--total-steps", "2048"]
 
 
-def _load_train_module():
-    spec = importlib.util.spec_from_file_location("train_script_scaling", REPO / "train.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-train_script = _load_train_module()
 
 
 def _close_trees(a, b, rtol=1e-4, atol=1e-5) -> None:

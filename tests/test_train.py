@@ -6,7 +6,6 @@ runs hit the persistent compilation cache that conftest.py configures (same dire
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import signal
@@ -19,23 +18,11 @@ import jax
 import numpy as np
 import pytest
 import yaml
+from train_support import REPO, SMOKE, train_script
 
 from quadjax import checkpoint as ckpt
 from quadjax import ppo
 from quadjax.config import ConfigError, TrainConfig, from_dict, load_yaml, parse_train_args, to_dict
-
-REPO = Path(__file__).resolve().parents[1]
-SMOKE = REPO / "configs" / "smoke.yaml"
-
-
-def _load_train_module():
-    spec = importlib.util.spec_from_file_location("train_script", REPO / "train.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-train_script = _load_train_module()
 
 
 def _same_tree(a, b) -> bool:
