@@ -19,6 +19,7 @@ from pathlib import Path
 
 import jax
 
+from quadjax import novel
 from quadjax import scenarios as qscen
 from quadjax.evaluation import make_episode_runner, summarize, zero_policy
 from quadjax.policy import THESIS_RESULTS, load_policy_fn
@@ -27,6 +28,7 @@ SUITES = {
     "controller": ("beginner", "beginner_off_path"),
     "standard": qscen.STANDARD_SUITE,
     "unseen": qscen.UNSEEN_SUITE,
+    "novel": novel.FAMILIES,  # generalisation worlds (quadjax.novel), never drawn in training
 }
 SUITES["all"] = SUITES["standard"] + SUITES["unseen"]
 SUITES["custom"] = ()  # only the worlds given with --scenario-file
@@ -78,9 +80,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--policy",
         default=None,
-        help="RUN_DIR, checkpoint file, 'zero' or 'controller' (default: the policy shipped in the package)",
+        help="RUN_DIR, checkpoint file, 'zero'/'controller' (the controller alone), 'reactive' (LiDAR heuristic) "
+        "or 'planner' (privileged upper bound); default: the policy shipped in the package",
     )
     p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--novel-worlds", type=int, default=100,
+                   help="worlds generated per family of --suite novel (episodes draw from them uniformly)")
     p.add_argument("--seed", type=int, default=12345, help="evaluation seed (training never uses seeds >= 10000)")
     p.add_argument("--scenario-file", action="append", default=[], help="custom world (JSON/YAML); repeatable")
     p.add_argument("--json", dest="json_file", default=None, help="write the results as JSON")
@@ -93,6 +98,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = p.parse_args(argv)
     if args.devices is not None and args.devices < 1:
         p.error(f"--devices {args.devices}: must be >= 1")
+    if not 1 <= args.novel_worlds <= 10_000:
+        p.error(f"--novel-worlds {args.novel_worlds}: allowed 1..10000")
     if args.episodes < 1 or args.episodes > 100_000:
         p.error(f"--episodes {args.episodes}: allowed 1..100000")
     for f in args.scenario_file:
@@ -126,7 +133,11 @@ def main(argv: list[str] | None = None) -> int:
     controller = args.suite == "controller"
     if controller and args.policy not in (None, "zero", "controller"):
         print("note: --suite controller evaluates the controller alone; --policy is ignored", file=sys.stderr)
-    policy_name, policy = ("controller", zero_policy) if controller else load_policy_fn(args.policy)
+    try:
+        policy_name, policy = ("controller", zero_policy) if controller else load_policy_fn(args.policy)
+    except (FileNotFoundError, ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
     worlds: list[tuple[str, object]] = [(name, name) for name in SUITES[args.suite]]
     for f in args.scenario_file:  # validated before anything compiles
@@ -140,7 +151,10 @@ def main(argv: list[str] | None = None) -> int:
     runners: dict[int, object] = {}
     t_all = time.time()
     for i, (row_name, scenario) in enumerate(worlds):
-        env = qenv.make(scenario)
+        if row_name in novel.FAMILIES:  # a seeded family of generated worlds; the evaluation seed picks them
+            env = qenv.make(novel.family_specs(row_name, args.seed + i, args.novel_worlds))
+        else:
+            env = qenv.make(scenario)
         cap = env.default_params.scenarios.obstacle_capacity
         if cap not in runners:  # one compiled program per obstacle capacity
             runners[cap] = make_episode_runner(env, policy, args.episodes, mesh=mesh)

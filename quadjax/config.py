@@ -72,6 +72,13 @@ class TrainConfig:
     normalize_advantages: bool = True  # per minibatch, as SB3
     reward_scale: float = 1.0  # rewards are multiplied by this before GAE (not in the thesis)
 
+    # --- distillation from the privileged planner (quadjax.planner; not in the thesis) -------------------
+    bc_coef: float = 0.0  # weight of the behaviour-cloning term at the start (0 and bc_coef_final 0: off)
+    bc_coef_final: float = 0.0  # ... annealed linearly to this
+    bc_anneal_fraction: float = 1.0  # over this fraction of the updates
+    bc_labels: int = 2048  # rollout samples labelled by the teacher per update (random, at visited states)
+    bc_label_floor: float = 0.1  # envs are labelled with probability ~ bc_label_floor + max LiDAR closeness
+
     # --- observation normalisation (not in the thesis; statistics live in the train state/checkpoint) ---
     obs_norm: str = "nav"  # "none", "nav" (navigation values only) or "all" (also the LiDAR image)
     obs_clip: float = 10.0  # normalised values are clipped to [-obs_clip, obs_clip]
@@ -139,6 +146,11 @@ class TrainConfig:
                     "num_minibatches",
                     f"must divide num_envs * num_steps = {self.batch_size}",
                 )
+        need(0.0 <= self.bc_coef <= 1000.0, "bc_coef", "must be in [0, 1000]")
+        need(0.0 <= self.bc_coef_final <= 1000.0, "bc_coef_final", "must be in [0, 1000]")
+        need(0.0 < self.bc_anneal_fraction <= 1.0, "bc_anneal_fraction", "must be in (0, 1]")
+        need(1 <= self.bc_labels <= 1_000_000, "bc_labels", "must be in [1, 1000000]")
+        need(0.0 < self.bc_label_floor <= 1000.0, "bc_label_floor", "must be in (0, 1000]")
         need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")
         need(self.lr_schedule in LR_SCHEDULES, "lr_schedule", f"must be one of {LR_SCHEDULES}")
         need(0.0 < self.adam_eps <= 1.0, "adam_eps", "must be in (0, 1]")
@@ -175,7 +187,8 @@ class TrainConfig:
                 "a mixture must map scenario names to positive weights",
             )
         for name in ("learning_rate", "adam_eps", "gamma", "gae_lambda", "clip_eps", "value_clip_eps",
-                     "vf_coef", "ent_coef", "max_grad_norm", "reward_scale", "obs_clip", "log_std_init"):
+                     "vf_coef", "ent_coef", "max_grad_norm", "reward_scale", "obs_clip", "log_std_init",
+                     "bc_coef", "bc_coef_final", "bc_anneal_fraction", "bc_label_floor"):
             if not math.isfinite(getattr(self, name)):
                 problems.append(f"{name} = {getattr(self, name)!r}: must be finite")
         if problems:

@@ -339,7 +339,7 @@ _NESTED = {"quad": QuadParams, "gains": ControllerGains, "reward": qreward.Rewar
 _SPECIAL = {"max_obstacles", "start_noise_m"}
 
 
-ScenarioArg = str | qscen.ScenarioSpec | Mapping[str, float] | Sequence[str]
+ScenarioArg = str | qscen.ScenarioSpec | Mapping[str, float] | Sequence[str] | Sequence[qscen.ScenarioSpec]
 
 
 def _like_default(cls: type, name: str, value: Any) -> Any:
@@ -368,6 +368,8 @@ def _like_default(cls: type, name: str, value: Any) -> Any:
 def _specs_from_arg(scenario: ScenarioArg, capacity: int | None) -> tuple[list, list[float], tuple[str, ...]]:
     if isinstance(scenario, qscen.ScenarioSpec):
         return [scenario], [1.0], ("custom",)
+    if isinstance(scenario, Sequence) and scenario and all(isinstance(s, qscen.ScenarioSpec) for s in scenario):
+        return list(scenario), [1.0] * len(scenario), tuple("custom" for _ in scenario)  # uniform mixture
     if isinstance(scenario, str):
         items = [(scenario, 1.0)]
     elif isinstance(scenario, Mapping):
@@ -386,7 +388,7 @@ def _specs_from_arg(scenario: ScenarioArg, capacity: int | None) -> tuple[list, 
 
 
 def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
-    """Validated `EnvParams` for a scenario (name, spec, list of names or {name: weight} mixture).
+    """Validated `EnvParams` for a scenario (name, spec, list of names or of specs, {name: weight} mixture).
 
     Overrides: any scalar field of `EnvParams` (e.g. ``lookahead_m=3``), ``quad={...}``, ``gains={...}``,
     ``reward={...}`` (fields of the nested dataclasses), ``max_obstacles`` (obstacle capacity, static) and

@@ -20,8 +20,16 @@ from jax.sharding import Mesh
 from quadjax import devices as qdev
 from quadjax.env import EnvParams, QuadEnv
 
-# policy(obs_batch, key) -> actions (N, 2)
-PolicyFn = Callable[[dict[str, jax.Array], jax.Array], jax.Array]
+# policy(obs_batch, key) -> actions (N, 2). A *privileged* policy (attribute ``privileged = True``, e.g. the
+# planner of `quadjax.planner`) is called as policy(obs_batch, key, env_states, env_params): it may read the world.
+PolicyFn = Callable[..., jax.Array]
+
+
+def call_policy(policy: PolicyFn, obs: dict[str, jax.Array], key: jax.Array, states, params) -> jax.Array:
+    """``policy(obs, key)``, or ``policy(obs, key, states, params)`` for a privileged policy."""
+    if getattr(policy, "privileged", False):
+        return policy(obs, key, states, params)
+    return policy(obs, key)
 
 OUTCOME_KEYS = (
     "success",
@@ -88,7 +96,7 @@ def make_episode_runner(
         def body(carry):
             obs, state, done, outcomes, i, key = carry
             key, k_pol, k_env = jax.random.split(key, 3)
-            action = policy(obs, k_pol)
+            action = call_policy(policy, obs, k_pol, state, params)
             env_keys = jax.random.split(k_env, batch)
             obs_new, state_new, _, term, trunc, info = shard(step(env_keys, state, action, params))
             ended = (term | trunc) & ~done

@@ -27,17 +27,32 @@ THESIS_RESULTS: dict[str, dict[str, float | None]] = {
 }
 
 
+#: ``--policy`` names that are not files: the baselines and the privileged upper bound.
+NAMED_POLICIES = ("zero", "controller", "reactive", "planner")
+
+
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
-    """Resolve ``--policy``: None (shipped default), 'zero'/'controller', a run directory or a checkpoint."""
+    """Resolve ``--policy``: None (shipped default), 'zero'/'controller', 'reactive' (LiDAR heuristic,
+    `quadjax.reactive`), 'planner' (privileged, `quadjax.planner`), a run directory or a checkpoint."""
     if spec in ("zero", "controller"):
         return "controller (zero action)", zero_policy
+    if spec == "reactive":
+        from quadjax.reactive import reactive_policy
+
+        return "reactive (LiDAR potential field)", reactive_policy
+    if spec == "planner":
+        from quadjax.planner import make_planner_policy
+
+        return "planner (privileged, knows the spheres)", make_planner_policy()
     path = DEFAULT_POLICY if spec is None else Path(spec)
     if not path.exists():
         if spec is None:
             raise FileNotFoundError(
                 f"no policy is shipped at {path}; pass --policy RUN_DIR|CHECKPOINT|zero"
             )
-        raise FileNotFoundError(f"--policy {spec}: no such run directory or checkpoint")
+        raise FileNotFoundError(
+            f"--policy {spec}: no such run directory or checkpoint (or one of {', '.join(NAMED_POLICIES)})"
+        )
     from quadjax.checkpoint import load_policy
 
     loaded = load_policy(path)

@@ -249,6 +249,32 @@ class Batch(NamedTuple):
     value: jax.Array
     advantage: jax.Array
     target: jax.Array
+    label: jax.Array  # teacher action (distillation), zeros without a teacher
+    label_mask: jax.Array  # 1 where the sample carries a teacher label
+
+
+def distillation_loss(mean: jax.Array, label: jax.Array, mask: jax.Array) -> jax.Array:
+    """Behaviour-cloning term: mean over labelled samples of |mu(o) - a_teacher|^2 (0 if none is labelled).
+
+    The student's Gaussian mean is regressed on the teacher's action at the states the *student* visited
+    (DAgger's on-policy labelling, Ross et al. 2011), which is what lets a LiDAR-only policy learn from a
+    planner that sees the whole world (Lee et al. 2020, Loquercio et al. 2021)."""
+    err = jnp.sum(jnp.square(mean - label), axis=-1)
+    return jnp.sum(mask * err) / jnp.maximum(jnp.sum(mask), 1.0)
+
+
+def distillation_weight(config: TrainConfig, update: jax.Array) -> jax.Array:
+    """bc_coef annealed linearly to bc_coef_final over the first bc_anneal_fraction of the updates."""
+    span = jnp.maximum(config.bc_anneal_fraction * config.num_updates, 1.0)
+    frac = jnp.clip(update.astype(jnp.float32) / span, 0.0, 1.0)
+    return jnp.asarray(config.bc_coef + (config.bc_coef_final - config.bc_coef) * frac, jnp.float32)
+
+
+def planner_teacher(states: Any, env_params: Any) -> jax.Array:
+    """The default teacher: `quadjax.planner`'s privileged plan for a batch of `quadjax.env.EnvState`."""
+    from quadjax.planner import TEACHER, planner_action
+
+    return jax.vmap(planner_action, in_axes=(0, None, None))(states, env_params, TEACHER)
 
 
 @struct.dataclass
@@ -303,11 +329,16 @@ def make_env(config: TrainConfig):
     return qenv.make(scenario, **config.env_overrides)
 
 
-def make_trainer(config: TrainConfig, env: Any = None, env_params: Any = None) -> Trainer:
+def make_trainer(
+    config: TrainConfig, env: Any = None, env_params: Any = None, teacher: Callable[..., jax.Array] | None = None
+) -> Trainer:
     """Build (but do not compile) the training program; ``env`` defaults to `make_env(config)`.
 
     Any environment with the `quadjax.env` contract works (tests use tiny fake ones). Raises on an invalid
-    config or environment option before anything is traced.
+    config or environment option before anything is traced. With ``config.bc_coef`` or ``bc_coef_final`` > 0,
+    ``teacher(env_states, env_params) -> actions`` (default `planner_teacher`) labels about ``bc_labels``
+    samples of every rollout (ceil(bc_labels / num_steps) random envs per step), at the states the policy
+    visited, for the distillation loss.
     """
     config.validate()
     env = make_env(config) if env is None else env
@@ -316,6 +347,9 @@ def make_trainer(config: TrainConfig, env: Any = None, env_params: Any = None) -
     num_envs, num_steps = config.num_envs, config.num_steps
     batch_size, num_minibatches = config.batch_size, config.num_minibatches
     num_updates = config.num_updates
+    distill = config.bc_coef > 0.0 or config.bc_coef_final > 0.0
+    teacher = planner_teacher if teacher is None else teacher
+    labels_per_step = min(-(-config.bc_labels // num_steps), num_envs)  # ceil(bc_labels / num_steps) envs
 
     if config.lr_schedule == "linear":
         schedule = optax.linear_schedule(
@@ -353,6 +387,16 @@ def make_trainer(config: TrainConfig, env: Any = None, env_params: Any = None) -
         # 1. rollout -------------------------------------------------------------------------------------
         def env_step(carry, step_key):
             env_state, obs, obs_norm = carry
+            if distill:  # teacher labels for a few random envs, at the states their observations came from
+                # envs near an obstacle (high LiDAR closeness) are labelled more often: most of the path is
+                # free and the teacher's label there is simply 0
+                near = jnp.max(obs["lidar"].reshape(num_envs, -1), axis=-1) if "lidar" in obs else 0.0
+                weight = config.bc_label_floor + near
+                pick = jax.random.choice(jax.random.fold_in(step_key, 1), num_envs, (labels_per_step,), replace=False,
+                                         p=weight / jnp.sum(weight))
+                taught = teacher(jax.tree.map(lambda x: x[pick], env_state), env_params)
+                label = jnp.zeros((num_envs, taught.shape[-1]), jnp.float32).at[pick].set(taught)
+                label_mask = jnp.zeros((num_envs,), jnp.float32).at[pick].set(1.0)
             k_action, k_env = jax.random.split(step_key)
             policy_obs = norm(obs_norm, obs)
             mean, log_std, value = network.apply(train_state.params, policy_obs)
@@ -374,9 +418,9 @@ def make_trainer(config: TrainConfig, env: Any = None, env_params: Any = None) -
                 policy_obs, action, log_prob, value, reward * config.reward_scale, terminated, done, final_value
             )
             stats = episode_sums(info, done, reward)
-            return (env_state, obs, obs_norm), (transition, stats)
+            return (env_state, obs, obs_norm), (transition, stats, (label, label_mask) if distill else None)
 
-        (env_state, obs, obs_norm), (traj, stats) = jax.lax.scan(
+        (env_state, obs, obs_norm), (traj, stats, taught) = jax.lax.scan(
             env_step, (runner.env_state, runner.obs, runner.obs_norm), jax.random.split(k_rollout, num_steps)
         )
 
@@ -388,6 +432,14 @@ def make_trainer(config: TrainConfig, env: Any = None, env_params: Any = None) -
             traj.reward, traj.value, next_values, traj.terminated, traj.done, config.gamma, config.gae_lambda
         )
 
+        # 2b. teacher labels (distillation) --------------------------------------------------------------
+        if distill:
+            labels, label_mask = (x.reshape((batch_size, *x.shape[2:])) for x in taught)
+        else:
+            labels = jnp.zeros((batch_size, traj.action.shape[-1]), jnp.float32)
+            label_mask = jnp.zeros((batch_size,), jnp.float32)
+        bc_weight = distillation_weight(config, runner.update) if distill else jnp.zeros((), jnp.float32)
+
         # 3. epochs of minibatch updates -----------------------------------------------------------------
         def loss_fn(params, mb: Batch):
             mean, log_std, value = network.apply(params, mb.obs)
@@ -398,15 +450,19 @@ def make_trainer(config: TrainConfig, env: Any = None, env_params: Any = None) -
                 clip_value_loss=config.clip_value_loss, value_clip_eps=config.value_clip_eps,
                 normalize_advantages=config.normalize_advantages,
             )
-            return terms.total, terms
+            if not distill:
+                return terms.total, (terms, jnp.zeros((), jnp.float32))
+            bc = distillation_loss(mean, mb.label, mb.label_mask)
+            return terms.total + bc_weight * bc, (terms, bc)
 
         def minibatch_step(train_state: TrainState, mb: Batch):
-            grads, terms = jax.grad(loss_fn, has_aux=True)(train_state.params, mb)
+            grads, (terms, bc) = jax.grad(loss_fn, has_aux=True)(train_state.params, mb)
             grad_norm = optax.tree.norm(grads)
-            return train_state.apply_gradients(grads=grads), (terms, grad_norm)
+            return train_state.apply_gradients(grads=grads), (terms, grad_norm, bc)
 
-        flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets)
+        flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets, None, None)
         flat = jax.tree.map(lambda x: x.reshape((batch_size, *x.shape[2:])), flat)
+        flat = flat._replace(label=labels, label_mask=label_mask)
 
         def epoch(train_state: TrainState, epoch_key):
             order = jax.random.permutation(epoch_key, batch_size)
@@ -416,13 +472,15 @@ def make_trainer(config: TrainConfig, env: Any = None, env_params: Any = None) -
             return jax.lax.scan(minibatch_step, train_state, shuffled)
 
         learning_rate = schedule(train_state.step)
-        train_state, (terms, grad_norm) = jax.lax.scan(
+        train_state, (terms, grad_norm, bc_loss) = jax.lax.scan(
             epoch, train_state, jax.random.split(k_epochs, config.num_epochs)
         )
 
         # metrics -----------------------------------------------------------------------------------------
         metrics = episode_metrics(jax.tree.map(jnp.sum, stats))
         metrics.update({f"loss_{k}": jnp.mean(v) for k, v in terms._asdict().items()})
+        if distill:
+            metrics.update(loss_bc=jnp.mean(bc_loss), bc_weight=bc_weight)
         residual_var = jnp.var(targets - traj.value)
         metrics.update(
             reward_mean=jnp.mean(traj.reward),

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from quadjax.env import EnvParams, QuadEnv
-from quadjax.evaluation import PolicyFn, _freeze
+from quadjax.evaluation import PolicyFn, _freeze, call_policy
 from quadjax.scenarios import World
 
 
@@ -67,7 +67,7 @@ def _rollout_fn(env: QuadEnv, policy: PolicyFn, n: int, num_steps: int):
         def body(carry):
             obs, state, done, outcome, key, i, buffers = carry
             key, k_pol, k_env = jax.random.split(key, 3)
-            action = policy(obs, k_pol)
+            action = call_policy(policy, obs, k_pol, state, params)
             obs_new, state_new, reward, term, trunc, info = step(jax.random.split(k_env, n), state, action, params)
             valid = ~done
             ended = (term | trunc) & valid

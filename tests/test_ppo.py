@@ -323,3 +323,40 @@ def test_value_bootstraps_through_truncations_and_vmaps_over_seeds():
     grad_steps = config.num_epochs * config.num_minibatches
     expected_lr = 3e-3 * (1 - np.arange(60) * grad_steps / (60 * grad_steps))
     np.testing.assert_allclose(m["learning_rate"][0], expected_lr, rtol=1e-5, atol=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# distillation from a teacher (the planner in production; a fake one here)
+# ---------------------------------------------------------------------------------------------------------
+def test_distillation_loss_and_weight_against_numpy():
+    rng = np.random.default_rng(3)
+    mean, label = rng.normal(size=(10, 2)), rng.normal(size=(10, 2))
+    mask = (rng.random(10) < 0.5).astype(np.float32)
+    mask[0] = 1.0
+    ref = np.sum(mask * np.sum((mean - label) ** 2, -1)) / mask.sum()
+    got = ppo.distillation_loss(jnp.asarray(mean), jnp.asarray(label), jnp.asarray(mask))
+    np.testing.assert_allclose(float(got), ref, rtol=1e-5)
+    assert float(ppo.distillation_loss(jnp.asarray(mean), jnp.asarray(label), jnp.zeros(10))) == 0.0
+    config = TrainConfig(**TINY, total_steps=8 * 16 * 10, bc_coef=2.0, bc_coef_final=0.5, bc_anneal_fraction=0.5)
+    weights = [float(ppo.distillation_weight(config, jnp.asarray(u))) for u in (0, 2, 5, 9)]
+    np.testing.assert_allclose(weights, [2.0, 2.0 - 1.5 * 2 / 5, 0.5, 0.5], rtol=1e-6)
+
+
+def test_distillation_teaches_a_mapping_the_reward_does_not():
+    """The reward (ConstantRewardEnv) ignores the action, so only the behaviour-cloning term can move the
+    policy mean; the teacher's state-dependent action -target must be learned from the labelled samples."""
+    config = TrainConfig(**TINY, total_steps=8 * 16 * 60, learning_rate=3e-3, ent_coef=0.0, bc_coef=5.0,
+                         bc_coef_final=5.0, bc_labels=64)
+
+    def teacher(states, params):
+        return -states.target
+
+    trainer = ppo.make_trainer(config, env=ConstantRewardEnv(episode_length=8), teacher=teacher)
+    runner, metrics = jax.jit(trainer.train)(ppo.seed_key(0))
+    bc = np.asarray(metrics["loss_bc"])
+    assert np.all(np.isfinite(bc)) and bc[-5:].mean() < 0.2 * bc[:3].mean(), bc
+    targets = jax.random.uniform(jax.random.PRNGKey(5), (64, 2), minval=-0.8, maxval=0.8)
+    obs = {"lidar": jnp.zeros((64, 15, 15)), "nav": jnp.zeros((64, 12)).at[:, :2].set(targets)}
+    action = ppo.make_policy_apply(config)(runner.train_state.params, runner.obs_norm, obs)
+    assert float(jnp.mean(jnp.abs(action + targets))) < 0.15
+    np.testing.assert_allclose(np.asarray(metrics["bc_weight"]), 5.0)

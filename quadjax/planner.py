@@ -1,0 +1,231 @@
+"""Privileged planner: a maximum-clearance corridor through spheres the agent only sees with its LiDAR.
+
+The upper bound of every table, and the teacher of `quadjax.ppo`'s distillation loss: it *knows* the world's
+spheres (the learned agent does not) but flies through exactly the agent's action space -- every 0.1 s it
+commands a waypoint offset on the plane ``lookahead_m`` ahead (eq 3.26-3.27), and the same controller and
+alternative path fly it.
+
+Receding-horizon plan, recomputed at every agent step (pure JAX; jit and vmap over environments):
+
+1. **Slices.** The path ahead of the closest point is cut every ``slice_m`` of arc length up to
+   ``horizon_m``. Each slice carries a lateral grid (``cell_m`` spacing, ``half_width_m`` either side) in a
+   *world-anchored* frame: h = unit(z x t) (horizontal, left of the tangent) and v = t x h. The thesis's
+   Frenet n/b frame can spin by hundreds of degrees per metre on some random paths, so a grid in (n, b)
+   coordinates would teleport from one slice to the next; h/v turns only as fast as the tangent does.
+2. **Clearance.** For every cell, the distance to the nearest sphere surface minus the safety radius
+   (collision at r + 1 m), capped at ``clearance_cap_m`` (beyond that more room buys nothing). Cells the
+   action cannot command (|o.n| or |o.b| > the action scale, in that slice's own n/b frame) are blocked.
+   The sphere centre is expressed in slice coordinates (x_c, y_c, z_c) so that
+   |q - c|^2 = (x - x_c)^2 + (y - y_c)^2 + z_c^2 is separable over the grid axes.
+3. **Widest path** (a bottleneck dynamic program, backwards over the slices, a `lax.scan`):
+   W_S = C_S, W_s = min(C_s, maxpool_3x3(W_{s+1})): the best worst-clearance any corridor from a cell to the
+   horizon can keep, moving at most one cell sideways per slice.
+4. **Trace** forward from the quadcopter's own cell to the lookahead slice, each time to the neighbour with
+   the largest W (ties to the cell nearest the path, which also pulls the plan back onto the path once the
+   obstacles are behind). The plan's world-frame offset at the lookahead slice, expressed in the lookahead
+   point's n/b frame and divided by the action scale, is the action.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from quadjax import path as qpath
+from quadjax.params import check_range
+
+NEG = -1e9  # blocked cell value
+
+
+@struct.dataclass
+class PlannerParams:
+    """Resolution and margins of the plan (static fields fix the array shapes of the compiled program)."""
+
+    slice_m: float = struct.field(pytree_node=False, default=1.0)
+    cell_m: float = struct.field(pytree_node=False, default=1.0)
+    half_width_m: float = struct.field(pytree_node=False, default=14.0)
+    horizon_m: float = struct.field(pytree_node=False, default=25.0)
+    max_spheres: int = struct.field(pytree_node=False, default=8)  # nearest spheres considered
+    clearance_cap_m: float = 3.0  # clearance beyond this (surface + safety radius) is not worth more
+    tie_break_per_m: float = 0.02  # preference for cells near the path among equally wide corridors
+
+    @property
+    def num_cells(self) -> int:
+        return 2 * int(round(self.half_width_m / self.cell_m)) + 1
+
+    @property
+    def num_slices(self) -> int:
+        return int(round(self.horizon_m / self.slice_m)) + 1
+
+    def validate(self) -> PlannerParams:
+        o = "PlannerParams"
+        check_range(o, "slice_m", self.slice_m, 0.05, 10.0)
+        check_range(o, "cell_m", self.cell_m, 0.05, 10.0)
+        check_range(o, "half_width_m", self.half_width_m, self.cell_m, 100.0)
+        check_range(o, "horizon_m", self.horizon_m, self.slice_m, 500.0)
+        check_range(o, "max_spheres", self.max_spheres, 1, 4096)
+        check_range(o, "clearance_cap_m", self.clearance_cap_m, 0.0, 100.0, low_inclusive=False)
+        check_range(o, "tie_break_per_m", self.tie_break_per_m, 0.0, 1.0)
+        return self
+
+
+def lateral_frame(tangent: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """World-anchored lateral axes (h, v) of the plane normal to ``tangent``: h = unit(z x t), v = t x h.
+
+    Falls back to h = world y when the tangent is vertical (random paths climb at most 45 degrees)."""
+    z = jnp.array([0.0, 0.0, 1.0], tangent.dtype)
+    h = jnp.cross(z, tangent)
+    norm = jnp.linalg.norm(h)
+    h = jnp.where(norm > 1e-6, h / jnp.maximum(norm, 1e-9), jnp.array([0.0, 1.0, 0.0], tangent.dtype))
+    v = jnp.cross(tangent, h)
+    return h, v / jnp.maximum(jnp.linalg.norm(v), 1e-9)
+
+
+def clearance_grid(
+    points: jax.Array,
+    h: jax.Array,
+    v: jax.Array,
+    tangents: jax.Array,
+    centers: jax.Array,
+    radii: jax.Array,
+    mask: jax.Array,
+    grid: jax.Array,
+    safety_radius_m: float,
+) -> jax.Array:
+    """Distance from each slice cell to the nearest sphere surface minus the safety radius, (S, G, G).
+
+    Slice s has origin ``points[s]`` and lateral axes ``h[s]``, ``v[s]`` (normal ``tangents[s]``); cell
+    (i, j) is the point points[s] + grid[i] h[s] + grid[j] v[s]. Spheres are folded in one at a time (a scan),
+    so memory stays at one (S, G, G) slab whatever the obstacle count."""
+    rel = centers[None, :, :] - points[:, None, :]  # (S, K, 3)
+    xc = jnp.einsum("skd,sd->ks", rel, h)  # (K, S)
+    yc = jnp.einsum("skd,sd->ks", rel, v)
+    zc = jnp.einsum("skd,sd->ks", rel, tangents)
+
+    def fold(best, sphere):
+        x, y, z, r, m = sphere
+        d2 = jnp.square(grid[None, :, None] - x[:, None, None]) + jnp.square(grid[None, None, :] - y[:, None, None])
+        surface = jnp.sqrt(d2 + jnp.square(z)[:, None, None]) - r - safety_radius_m
+        return jnp.where(m, jnp.minimum(best, surface), best), None
+
+    init = jnp.full((points.shape[0], grid.shape[0], grid.shape[0]), jnp.inf, points.dtype)
+    best, _ = jax.lax.scan(fold, init, (xc, yc, zc, radii, mask))
+    return best
+
+
+def nearest_spheres(
+    position: jax.Array, centers: jax.Array, radii: jax.Array, mask: jax.Array, count: int
+) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """The ``count`` spheres whose surfaces are nearest to ``position`` (masked slots last)."""
+    if count >= centers.shape[0]:
+        return centers, radii, mask
+    gap = jnp.where(mask, jnp.linalg.norm(centers - position, axis=-1) - radii, jnp.inf)
+    _, idx = jax.lax.top_k(-gap, count)
+    return centers[idx], radii[idx], mask[idx]
+
+
+def maxpool3(x: jax.Array) -> jax.Array:
+    """3 x 3 max-pool with 'same' padding over the last two axes (separable shifted maxima; XLA's CPU
+    reduce_window is several times slower)."""
+    p = jnp.pad(x, [(0, 0)] * (x.ndim - 2) + [(1, 1), (0, 0)], constant_values=NEG)
+    x = jnp.maximum(jnp.maximum(p[..., :-2, :], p[..., 1:-1, :]), p[..., 2:, :])
+    p = jnp.pad(x, [(0, 0)] * (x.ndim - 1) + [(1, 1)], constant_values=NEG)
+    return jnp.maximum(jnp.maximum(p[..., :-2], p[..., 1:-1]), p[..., 2:])
+
+
+def plan_offset(
+    path: qpath.Path,
+    centers: jax.Array,
+    radii: jax.Array,
+    mask: jax.Array,
+    position: jax.Array,
+    u_closest: jax.Array,
+    lookahead_m: float,
+    action_scale_m: float,
+    safety_radius_m: float,
+    planner: PlannerParams,
+) -> tuple[jax.Array, jax.Array]:
+    """(world-frame offset at the lookahead point (3,), the plan's bottleneck clearance ()) for one state."""
+    num_s, num_g = planner.num_slices, planner.num_cells
+    half = (num_g - 1) // 2
+    grid = (jnp.arange(num_g, dtype=jnp.float32) - half) * planner.cell_m
+    u = jnp.minimum(u_closest + planner.slice_m * jnp.arange(num_s, dtype=jnp.float32), path.length)
+    pts, tans, nrm, bin_ = jax.vmap(lambda s: qpath.frame(path, s))(u)
+    h, v = jax.vmap(lateral_frame)(tans)
+    centers, radii, mask = nearest_spheres(position, centers, radii, mask, planner.max_spheres)
+    clear = clearance_grid(pts, h, v, tans, centers, radii, mask, grid, safety_radius_m)
+    clear = jnp.minimum(clear, planner.clearance_cap_m)
+    # Reach: the offset o = x h + y v must be commandable, |o.n| and |o.b| <= scale in the slice's own frame.
+    def coord(axis):  # o . axis for every cell of every slice
+        return (grid[None, :, None] * jnp.sum(h * axis, -1)[:, None, None]
+                + grid[None, None, :] * jnp.sum(v * axis, -1)[:, None, None])
+
+    on, ob = coord(nrm), coord(bin_)
+    reach = (jnp.abs(on) <= action_scale_m) & (jnp.abs(ob) <= action_scale_m)
+    cost = jnp.where(reach, clear, NEG)
+
+    def backward(w_next, c):
+        w = jnp.minimum(c, maxpool3(w_next))
+        return w, w
+
+    w_last = cost[-1]
+    _, w_rest = jax.lax.scan(backward, w_last, cost[:-1], reverse=True)
+    widest = jnp.concatenate([w_rest, w_last[None]], axis=0)  # (S, G, G)
+
+    # The quadcopter's cell at slice 0 (its offset from the closest path point, on the h/v grid).
+    rel = position - pts[0]
+    ix = jnp.clip(jnp.round(rel @ h[0] / planner.cell_m).astype(jnp.int32) + half, 0, num_g - 1)
+    iy = jnp.clip(jnp.round(rel @ v[0] / planner.cell_m).astype(jnp.int32) + half, 0, num_g - 1)
+    steps = jnp.clip(jnp.round(lookahead_m / planner.slice_m).astype(jnp.int32), 1, num_s - 1)
+    dist_pen = planner.tie_break_per_m * jnp.sqrt(grid[:, None] ** 2 + grid[None, :] ** 2)
+    padded = jnp.pad(widest - dist_pen[None], ((0, 0), (1, 1), (1, 1)), constant_values=2 * NEG)
+
+    def forward(carry, s):
+        ix, iy = carry
+        window = jax.lax.dynamic_slice(padded[s], (ix, iy), (3, 3))  # neighbours ix-1..ix+1 (pad shifts +1)
+        k = jnp.argmax(window.reshape(-1))
+        moved = (jnp.clip(ix + k // 3 - 1, 0, num_g - 1), jnp.clip(iy + k % 3 - 1, 0, num_g - 1))
+        keep = s > steps  # trace only up to the lookahead slice (``steps`` may be traced)
+        ix, iy = jnp.where(keep, ix, moved[0]), jnp.where(keep, iy, moved[1])
+        return (ix, iy), None
+
+    bottleneck = widest[0, ix, iy]
+    (ix, iy), _ = jax.lax.scan(forward, (ix, iy), jnp.arange(1, num_s))
+    offset = grid[ix] * h[steps] + grid[iy] * v[steps]
+    return offset, bottleneck
+
+
+def planner_action(state, params, planner: PlannerParams | None = None) -> jax.Array:
+    """The planner's action a in [-1, 1]^2 for one `quadjax.env.EnvState` (eq 3.27 inverted at the plan)."""
+    planner = DEFAULT if planner is None else planner
+    world = state.world
+    offset, _ = plan_offset(
+        world.path, world.centers, world.radii, world.mask, state.quad[0:3], state.u_path,
+        params.lookahead_m, params.action_scale_m, params.safety_radius_m, planner,
+    )
+    u_look = jnp.minimum(state.u_path + params.lookahead_m, world.path.length)
+    _, _, n, b = qpath.frame(world.path, u_look)
+    scale = jnp.maximum(params.action_scale_m, 1e-6)
+    action = jnp.stack([offset @ n, offset @ b]) / scale
+    return jnp.clip(jnp.where(jnp.isfinite(action), action, 0.0), -1.0, 1.0)
+
+
+#: The evaluation planner (upper-bound rows): 20 m horizon, +-14 m (the action square's corners), 8 spheres.
+DEFAULT = PlannerParams(horizon_m=20.0)
+
+#: The cheaper plan used as the training teacher (15 m horizon, +-10 m, 6 nearest spheres): about a quarter of
+#: the default's cost, 97 % on expert (30 episodes) against the default's 100 %.
+TEACHER = PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6)
+
+
+def make_planner_policy(planner: PlannerParams | None = None):
+    """A privileged `PolicyFn` for evaluation: ``policy(obs, key, states, params)`` (batched states)."""
+    planner = (DEFAULT if planner is None else planner).validate()
+
+    def policy(obs, key, states, params):
+        del obs, key
+        return jax.vmap(planner_action, in_axes=(0, None, None))(states, params, planner)
+
+    policy.privileged = True  # type: ignore[attr-defined]
+    return policy

@@ -1,0 +1,201 @@
+"""The privileged planner (quadjax.planner), the LiDAR-reactive baseline (quadjax.reactive) and the
+generalisation world families (quadjax.novel), each against an independent reference."""
+
+from __future__ import annotations
+
+import itertools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import quadjax.env as qenv
+from quadjax import lidar as qlidar
+from quadjax import novel, planner
+from quadjax import path as qpath
+from quadjax import scenarios as qscen
+from quadjax.evaluation import make_episode_runner, summarize, zero_policy
+from quadjax.reactive import reactive_action
+
+
+# ---------------------------------------------------------------------------------------------------------
+# planner pieces
+# ---------------------------------------------------------------------------------------------------------
+def test_maxpool3_matches_numpy():
+    x = np.random.default_rng(0).normal(size=(3, 7, 6)).astype(np.float32)
+    ref = np.full_like(x, -np.inf)
+    for i, j in itertools.product(range(7), range(6)):
+        ref[:, i, j] = x[:, max(i - 1, 0): i + 2, max(j - 1, 0): j + 2].max(axis=(1, 2))
+    np.testing.assert_array_equal(np.asarray(planner.maxpool3(jnp.asarray(x))), ref)
+
+
+def test_clearance_grid_matches_brute_force_distances():
+    rng = np.random.default_rng(1)
+    S, G, K = 4, 9, 5
+    pts = rng.normal(size=(S, 3)) * 3
+    tans = rng.normal(size=(S, 3))
+    tans[:, 2] *= 0.3
+    tans /= np.linalg.norm(tans, axis=1, keepdims=True)
+    centers, radii = rng.normal(size=(K, 3)) * 5, rng.uniform(0.5, 2.0, K)
+    mask = np.array([True, True, False, True, True])
+    grid = (np.arange(G) - G // 2) * 0.7
+    h, v = jax.vmap(planner.lateral_frame)(jnp.asarray(tans, jnp.float32))
+    h, v = np.asarray(h), np.asarray(v)
+    np.testing.assert_allclose(np.einsum("sd,sd->s", h, tans), 0, atol=1e-6)
+    np.testing.assert_allclose(np.einsum("sd,sd->s", v, tans), 0, atol=1e-6)
+    np.testing.assert_allclose(h[:, 2], 0, atol=1e-6)  # h is horizontal: no spin with the Frenet frame
+    got = planner.clearance_grid(*(jnp.asarray(a, jnp.float32) for a in (pts, h, v, tans, centers, radii)),
+                                 jnp.asarray(mask), jnp.asarray(grid, jnp.float32), 1.0)
+    ref = np.full((S, G, G), np.inf)
+    for s, i, j, k in itertools.product(range(S), range(G), range(G), range(K)):
+        if mask[k]:
+            q = pts[s] + grid[i] * h[s] + grid[j] * v[s]
+            ref[s, i, j] = min(ref[s, i, j], np.linalg.norm(q - centers[k]) - radii[k] - 1.0)
+    np.testing.assert_allclose(np.asarray(got), ref, rtol=1e-4, atol=1e-4)
+
+
+def test_widest_path_dp_equals_brute_force_maximin():
+    """The backward recursion W_s = min(C_s, maxpool(W_{s+1})) is the best bottleneck over every corridor
+    that moves at most one cell per slice: enumerate all corridors of a small grid."""
+    rng = np.random.default_rng(2)
+    S, G = 4, 4
+    cost = rng.normal(size=(S, G, G)).astype(np.float32)
+
+    def backward(w_next, c):
+        w = jnp.minimum(c, planner.maxpool3(w_next))
+        return w, w
+
+    _, w_rest = jax.lax.scan(backward, jnp.asarray(cost[-1]), jnp.asarray(cost[:-1]), reverse=True)
+    widest0 = np.asarray(w_rest[0])
+    cells = list(itertools.product(range(G), range(G)))
+    for start in cells:
+        best = -np.inf
+        for rest in itertools.product(cells, repeat=S - 1):
+            route = (start, *rest)
+            if all(max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= 1 for a, b in zip(route, route[1:], strict=False)):
+                best = max(best, min(cost[s][c] for s, c in enumerate(route)))
+        assert widest0[start] == pytest.approx(best), start
+
+
+def _one_sphere_world(offset_b: float = 0.0):
+    wp = [[0.0, 0.0, 0.0], [20.0, 0.0, 0.0], [40.0, 0.0, 0.0]]
+    return qscen.fixed_spec(wp, [[18.0, 0.0, offset_b]], [4.0], start_noise_m=0.0)
+
+
+def test_planner_action_dodges_a_sphere_and_stays_on_a_free_path():
+    env = qenv.make(_one_sphere_world(offset_b=1.0))
+    params = env.default_params
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    state = state.replace(quad=state.quad.at[0].set(8.0), u_path=jnp.float32(8.0))
+    action = planner.planner_action(state, params)
+    u_look = 8.0 + params.lookahead_m
+    _, _, n, b = qpath.frame(state.world.path, jnp.float32(u_look))
+    offset = 10.0 * (action[0] * n + action[1] * b)
+    assert float(jnp.linalg.norm(offset)) > 1.5  # moves off the blocked path, 5 m before the sphere's front
+    assert float(offset[2]) < 0.0  # the sphere sits 1 m above the path: going below is the wider way
+    free = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [[18.0, 40.0, 0.0]], [2.0]))
+    _, fstate = free.reset(jax.random.PRNGKey(0), free.default_params)
+    np.testing.assert_allclose(np.asarray(planner.planner_action(fstate, free.default_params)), 0.0, atol=1e-6)
+
+
+def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
+    """Closed loop through the env's controller and action space: the sphere covers the path."""
+    env = qenv.make(_one_sphere_world(), max_sim_steps=6000)
+    runs = {}
+    for name, pol in (("planner", planner.make_planner_policy(planner.TEACHER)), ("zero", zero_policy)):
+        runner = make_episode_runner(env, pol, 4)
+        runs[name] = summarize(jax.device_get(runner(jax.random.PRNGKey(0), env.default_params)), name)
+    assert runs["zero"]["collision_rate"] == 1.0
+    assert runs["planner"]["success_rate"] == 1.0, runs["planner"]
+
+
+def test_planner_params_validation_names_the_field():
+    with pytest.raises(ValueError, match="PlannerParams.cell_m"):
+        planner.PlannerParams(cell_m=-1.0).validate()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# reactive baseline
+# ---------------------------------------------------------------------------------------------------------
+def test_reactive_steers_away_from_what_the_lidar_sees():
+    nav = jnp.zeros(12).at[3:6].set(jnp.array([0.0, 1.0, 0.0])).at[6:9].set(jnp.array([0.0, 0.0, 1.0]))
+    euler = jnp.zeros(3)
+
+    def act(center):
+        scan = qlidar.scan(jnp.zeros(3), euler, jnp.asarray([center], jnp.float32), jnp.ones(1) * 3.0,
+                           jnp.ones(1, bool))
+        return np.asarray(reactive_action(scan, nav))
+
+    left = act([12.0, 4.0, 0.0])  # ahead and to the left (+y = +n here): push to -n
+    assert left[0] < -0.5 and abs(left[1]) < 0.3
+    above = act([12.0, 0.0, 4.0])  # ahead and above (+z = +b): push to -b
+    assert above[1] < -0.5 and abs(above[0]) < 0.3
+    np.testing.assert_array_equal(act([-12.0, 0.0, 0.0]), 0.0)  # behind: ignored
+    np.testing.assert_array_equal(np.asarray(reactive_action(jnp.zeros((15, 15)), nav)), 0.0)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# generalisation families
+# ---------------------------------------------------------------------------------------------------------
+def _world_arrays(spec):
+    m = np.asarray(spec.mask)
+    n = int(spec.num_waypoints)
+    return np.asarray(spec.waypoints)[:n], np.asarray(spec.centers)[m], np.asarray(spec.radii)[m]
+
+
+def _path_points(wp):
+    path = qpath.path_from_waypoints(jnp.asarray(wp, jnp.float32))
+    u = jnp.linspace(0.0, path.length, 600)
+    return np.asarray(jax.vmap(lambda s: qpath.evaluate(path, s)[0])(u))
+
+
+def test_novel_families_are_seeded_and_never_training_scenarios():
+    for name in novel.FAMILIES:
+        assert name not in qscen.SCENARIOS
+        a, b = novel.family_specs(name, 7, 3), novel.family_specs(name, 7, 3)
+        c = novel.family_specs(name, 8, 3)
+        np.testing.assert_array_equal(np.asarray(a[2].centers), np.asarray(b[2].centers))
+        assert not np.array_equal(np.asarray(a[0].centers), np.asarray(c[0].centers))
+    with pytest.raises(ValueError, match="unknown scenario"):
+        qenv.make("forest")
+    with pytest.raises(ValueError, match="unknown world family"):
+        novel.family_specs("maze", 0, 3)
+
+
+def test_wall_gap_blocks_the_path_and_leaves_one_opening_in_reach():
+    for spec in novel.family_specs("wall_gap", 0, 10):
+        wp, c, r = _world_arrays(spec)
+        pts = _path_points(wp)
+        gap = np.min(np.linalg.norm(pts[:, None] - c[None], axis=-1) - r[None], axis=1)
+        assert gap.min() <= 1.0  # the path itself collides
+        # the wall's plane: a grid of points around the middle; free ones (clear by > 2 m) lie within reach
+        base = pts[len(pts) // 2]
+        tan = pts[len(pts) // 2 + 1] - pts[len(pts) // 2 - 1]
+        h, v = novel._normal_plane(tan / np.linalg.norm(tan))
+        g = np.linspace(-16, 16, 65)
+        q = base + g[:, None, None] * h + g[None, :, None] * v
+        clear = np.min(np.linalg.norm(q[..., None, :] - c, axis=-1) - r, axis=-1)
+        free = clear > 2.0
+        assert free.any()
+        rad = np.hypot(g[:, None], g[None, :])
+        # the only way through is the opening (centre 6.5-9.5 m off the path, free radius <= 3 m + 1 m safety):
+        # nothing near the path, nothing beyond the action's reach (14 m at the corners)
+        reach = free & (rad <= 10.0 * np.sqrt(2.0))
+        pts_free = np.stack(np.meshgrid(g, g, indexing="ij"), -1)[reach]
+        assert len(pts_free) and rad[free].min() > 3.0
+        # one opening: the free points within reach form one cluster, not a ring around the path
+        assert np.max(np.linalg.norm(pts_free[:, None] - pts_free[None], axis=-1)) <= 16.0
+
+
+def test_forest_and_slalom_geometry():
+    for spec in novel.family_specs("forest", 1, 5):
+        _, c, r = _world_arrays(spec)
+        assert 40 <= len(c) <= 55 and np.all((0.8 <= r) & (r <= 2.0))
+        d = np.linalg.norm(c[:, None] - c[None], axis=-1) - r[:, None] - r[None]
+        assert np.min(d[~np.eye(len(c), dtype=bool)]) >= 4.0 - 1e-6
+    for spec in novel.family_specs("slalom", 1, 5):
+        wp, c, r = _world_arrays(spec)
+        pts = _path_points(wp)
+        for ck, rk in zip(c, r, strict=True):  # every sphere covers the path (by 1.5 m at least, minus polyline error)
+            assert np.min(np.linalg.norm(pts - ck, axis=1)) < rk - 1.0
