@@ -31,6 +31,7 @@ SUITES = {
     "novel": novel.FAMILIES,  # generalisation worlds (quadjax.novel), never drawn in training
 }
 SUITES["all"] = SUITES["standard"] + SUITES["unseen"]
+SUITES["full"] = SUITES["all"] + SUITES["novel"]
 SUITES["custom"] = ()  # only the worlds given with --scenario-file
 CONTROLLER_ROW_NAMES = {"beginner": "beginner-on-path", "beginner_off_path": "beginner-off-path"}
 

@@ -1,30 +1,38 @@
-# What `python train.py` runs with no arguments: a policy that clearly beats the controller alone (and the
-# thesis's agent) in about 15 minutes on a 2-core CPU. Measured on the development machine (2 cores, shared
-# with other jobs): 13,000 agent steps/s, 12 m 49 s of training + 35 s compiling + 25 s of evaluations; the
-# deterministic policy then scored (evaluate.py, 32 episodes) success 100 / 97 / 72 / 44 % on
-# beginner / intermediate / proficient / expert (thesis Table 4.2: 91 / 72 / 44 / 31 %). Learning starts
-# late: the in-training evaluation shows ~0 % success until ~5 M agent steps.
-#
-# Thesis PPO hyperparameters (Table 3.3), but 64 environments with 256-step rollouts instead of 8 x 1024:
-# the same kind of batch (16,384 vs 8,192 agent steps per update) at much higher throughput, because one
-# compiled step serves 64 quadcopters. GAE bootstraps on time-limit truncation, so short rollouts are fine.
-seed: 0
-total_steps: 10_000_000   # agent steps (= 100 M simulation steps)
-scenario: train           # the thesis's 6-obstacle training worlds
-env_overrides: {}
+# What `python train.py` runs with no arguments: the recipe of the policy shipped in quadjax/policies/default
+# (issue 11; identical to configs/distill.yaml). configs/best.yaml's PPO recipe (reward x10 collision penalty,
+# gamma 0.995, separate encoders, training mixture; see RESULTS.md) plus distillation from the privileged
+# planner (quadjax/planner.py, TEACHER preset): a behaviour-cloning term |mu(o) - a_planner|^2 on states the
+# policy itself visits (DAgger labelling inside the compiled PPO program), weight 2.0 annealed to 0.5.
+# The actor sees only the LiDAR image and the navigation vector; the planner only labels training samples.
+# Measured on the development machine (2 cores, shared with evaluations the whole time): 12 M agent steps
+# (120 M simulation steps, 1.85x the thesis's 65 M) in 38 m 50 s of training at 5,145 agent steps/s.
+# The thesis's own configuration stays in configs/thesis.yaml.
+seed: 1
+total_steps: 12_000_000   # agent steps (120 M simulation steps, within 2x the thesis budget)
+scenario: {train: 0.4, train_walls: 0.2, beginner: 0.15, intermediate: 0.1, proficient: 0.05, expert: 0.1}
+env_overrides:
+  reward: {r_collision: -10000}
 num_envs: 64
 num_steps: 256
 num_epochs: 4
-num_minibatches: 4
-learning_rate: 2.5e-4
-lr_schedule: constant
-gamma: 0.99
+num_minibatches: 8
+learning_rate: 5.0e-4
+lr_schedule: linear
+gamma: 0.995
 gae_lambda: 0.95
 clip_eps: 0.2
 vf_coef: 0.5
 ent_coef: 0.001
 max_grad_norm: 0.5
+reward_scale: 0.01
 obs_norm: nav
-checkpoint_every: 50      # updates (about every 50 s)
-eval_every: 50            # deterministic-policy evaluation in the training worlds
+share_encoder: false
+log_std_init: -0.5
+checkpoint_every: 50
+eval_every: 100
 eval_episodes: 16
+bc_coef: 2.0              # distillation weight at the start ...
+bc_coef_final: 0.5        # ... annealed linearly to this over the run (PPO takes over, the teacher stays an anchor)
+bc_anneal_fraction: 1.0
+bc_labels: 1024           # planner labels per update (of 16,384 samples), 4 envs per rollout step
+bc_label_floor: 0.1       # envs are picked with probability ~ 0.1 + their max LiDAR closeness

@@ -83,3 +83,22 @@ def test_bad_arguments_exit_before_compiling(capsys):
         evaluate.main(["--episodes", "0"])
     with pytest.raises(SystemExit):
         evaluate.main(["--suite", "custom", "--scenario-file", "/nonexistent.json"])
+
+
+def test_bad_policy_is_one_line_error(capsys):
+    rc = evaluate.main(["--suite", "unseen", "--policy", "no-such-policy", "--episodes", "1"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "no-such-policy" in err and "planner" in err and "reactive" in err
+
+
+@pytest.mark.parametrize("policy", ["reactive", "planner"])
+def test_baseline_policies_run_on_a_custom_world(world_file, tmp_path, policy):
+    """The LiDAR-reactive baseline and the privileged planner through the same CLI path as a trained policy
+    (this world's sphere lies 9 m off the path: both leave it alone and succeed)."""
+    out = tmp_path / "r.json"
+    rc = evaluate.main(["--suite", "custom", "--scenario-file", str(world_file), "--policy", policy,
+                        "--episodes", "2", "--json", str(out)])
+    assert rc == 0
+    (row,) = json.loads(out.read_text())["rows"]
+    assert row["success_rate"] == 1.0, row

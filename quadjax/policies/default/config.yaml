@@ -1,5 +1,5 @@
 seed: 1
-total_steps: 14000000
+total_steps: 12000000
 scenario: {train: 0.4, train_walls: 0.2, beginner: 0.15, intermediate: 0.1, proficient: 0.05,
   expert: 0.1}
 env_overrides:
@@ -21,6 +21,11 @@ ent_coef: 0.001
 max_grad_norm: 0.5
 normalize_advantages: true
 reward_scale: 0.01
+bc_coef: 2.0
+bc_coef_final: 0.5
+bc_anneal_fraction: 1.0
+bc_labels: 1024
+bc_label_floor: 0.1
 obs_norm: nav
 obs_clip: 10.0
 conv_features: [1]
@@ -35,5 +40,5 @@ activation: tanh
 log_std_init: -0.5
 updates_per_chunk: 1
 checkpoint_every: 50
-eval_every: 50
+eval_every: 100
 eval_episodes: 16
