@@ -249,8 +249,8 @@ class Batch(NamedTuple):
     value: jax.Array
     advantage: jax.Array
     target: jax.Array
-    label: jax.Array  # teacher action (distillation), zeros without a teacher
-    label_mask: jax.Array  # 1 where the sample carries a teacher label
+    label: jax.Array | None  # teacher action (distillation); None without a teacher
+    label_mask: jax.Array | None  # 1 where the sample carries a teacher label; None without a teacher
 
 
 def distillation_loss(mean: jax.Array, label: jax.Array, mask: jax.Array) -> jax.Array:
@@ -432,13 +432,7 @@ def make_trainer(
             traj.reward, traj.value, next_values, traj.terminated, traj.done, config.gamma, config.gae_lambda
         )
 
-        # 2b. teacher labels (distillation) --------------------------------------------------------------
-        if distill:
-            labels, label_mask = (x.reshape((batch_size, *x.shape[2:])) for x in taught)
-        else:
-            labels = jnp.zeros((batch_size, traj.action.shape[-1]), jnp.float32)
-            label_mask = jnp.zeros((batch_size,), jnp.float32)
-        bc_weight = distillation_weight(config, runner.update) if distill else jnp.zeros((), jnp.float32)
+        bc_weight = distillation_weight(config, runner.update) if distill else None
 
         # 3. epochs of minibatch updates -----------------------------------------------------------------
         def loss_fn(params, mb: Batch):
@@ -451,7 +445,7 @@ def make_trainer(
                 normalize_advantages=config.normalize_advantages,
             )
             if not distill:
-                return terms.total, (terms, jnp.zeros((), jnp.float32))
+                return terms.total, (terms, None)
             bc = distillation_loss(mean, mb.label, mb.label_mask)
             return terms.total + bc_weight * bc, (terms, bc)
 
@@ -460,9 +454,9 @@ def make_trainer(
             grad_norm = optax.tree.norm(grads)
             return train_state.apply_gradients(grads=grads), (terms, grad_norm, bc)
 
-        flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets, None, None)
+        labels, label_mask = taught if distill else (None, None)  # None leaves: nothing to shuffle without a teacher
+        flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets, labels, label_mask)
         flat = jax.tree.map(lambda x: x.reshape((batch_size, *x.shape[2:])), flat)
-        flat = flat._replace(label=labels, label_mask=label_mask)
 
         def epoch(train_state: TrainState, epoch_key):
             order = jax.random.permutation(epoch_key, batch_size)
