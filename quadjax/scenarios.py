@@ -12,7 +12,7 @@ import json
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path as FsPath
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -28,6 +28,25 @@ RANDOM_SLOTS = 6  # the last RANDOM_SLOTS obstacle slots are reserved for random
 RANDOM_PATH_WAYPOINTS = 7
 PLACEMENT_TRIES = 8
 WALL_SLOTS = 8  # the first WALL_SLOTS obstacle slots can hold a random sphere wall (training worlds)
+CUP_SLOTS = OBSTACLE_CAPACITY - RANDOM_SLOTS  # the first CUP_SLOTS slots can hold a random cup (training worlds)
+GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
+
+
+class CupRange(NamedTuple):
+    """Ranges (low, high; drawn uniformly per episode) of a random cup: a concave shell of spheres open
+    toward the quadcopter, centred on the path's midpoint, that can only be passed around its rim."""
+
+    count: int = 10  # spheres, at most CUP_SLOTS
+    shell_m: tuple[float, float] = (5.0, 8.5)  # shell radius (sphere centres)
+    sphere_m: tuple[float, float] = (2.5, 4.5)  # sphere radius
+    half_angle_deg: tuple[float, float] = (60.0, 95.0)  # the cap's half-angle about its axis
+    jitter_m: tuple[float, float] = (0.0, 1.0)  # each centre displaced by U(-j, j)^3
+    outer_max_m: float = 12.0  # shell radius capped at this minus the sphere radius (the rim stays in reach)
+    tilt_deg: float = 20.0  # axis = the path tangent tilted by up to this
+    offset_m: float = 2.0  # the cup's centre displaced by up to this in the normal plane
+
+
+NO_CUP = CupRange(count=0)
 
 
 @struct.dataclass
@@ -53,6 +72,11 @@ class ScenarioSpec:
     wall_radius_lo_m: jax.Array  # ()
     wall_radius_hi_m: jax.Array  # ()
     wall_gap_hi_m: jax.Array  # () gaps between neighbouring spheres ~ U(0, wall_gap_hi_m)
+    cup_count: jax.Array  # () int32: a cup of this many spheres (0 = none; see `_place_cup`)
+    cup_ranges: jax.Array  # (8,) CupRange's low/high pairs: shell radius, sphere radius, half-angle, jitter
+    cup_tilt: jax.Array  # () max tilt of the cup's axis from the path tangent [rad]
+    cup_offset_m: jax.Array  # () max displacement of the cup's centre in the normal plane
+    cup_outer_max_m: jax.Array  # () shell radius <= this minus the sphere radius
 
     @property
     def obstacle_capacity(self) -> int:
@@ -142,6 +166,7 @@ def random_spec(
     start_noise_m: float = 0.0,
     obstacle_capacity: int = OBSTACLE_CAPACITY,
     wall: tuple[int, int, float, float, float] = (0, 0, 1.0, 1.0, 0.0),
+    cup: CupRange = NO_CUP,
 ) -> ScenarioSpec:
     """A random-path scenario with randomly placed spheres.
 
@@ -149,9 +174,13 @@ def random_spec(
     u ~ U(u_lo, u_hi) L, displaced by U(-(r + 10), r + 10)^3 if ``offset`` (ERRATA "Scenarios").
     ``wall = (min_count, max_count, r_lo, r_hi, gap_hi)`` adds a wall of spheres across the path at its
     midpoint, along a random direction of the normal plane (a training world that forces wide detours).
+    ``cup`` adds a random concave shell of spheres at the midpoint (`CupRange`, `_place_cup`).
     """
     if wall[1] > WALL_SLOTS or wall[0] > wall[1]:
         raise ValueError(f"wall count range {wall[:2]} must satisfy 0 <= min <= max <= {WALL_SLOTS}")
+    _check_cup(cup)
+    if cup.count and wall[1]:
+        raise ValueError("a scenario can hold a wall or a cup, not both (they share the first obstacle slots)")
     if len(slots) > RANDOM_SLOTS:
         raise ValueError(f"at most {RANDOM_SLOTS} random obstacles, got {len(slots)}")
     return _spec(
@@ -164,7 +193,25 @@ def random_spec(
         obstacle_capacity=obstacle_capacity,
         radius_range_m=radius_range_m,
         wall=wall,
+        cup=cup,
     )
+
+
+def _check_cup(cup: CupRange) -> None:
+    """One-line errors naming the bad `CupRange` field and its allowed range."""
+    if not 0 <= cup.count <= CUP_SLOTS:
+        raise ValueError(f"cup count = {cup.count} must be in [0, {CUP_SLOTS}]")
+    bounds = {"shell_m": (0.0, 100.0), "sphere_m": (0.0, 50.0), "half_angle_deg": (0.0, 180.0), "jitter_m": (0.0, 20.0)}
+    for field, (low, high) in bounds.items():
+        lo, hi = getattr(cup, field)
+        if not (math.isfinite(lo) and math.isfinite(hi) and low <= lo <= hi <= high):
+            raise ValueError(f"cup {field} = ({lo}, {hi}) must satisfy {low} <= low <= high <= {high}")
+    if not 0.0 <= cup.tilt_deg <= 90.0:
+        raise ValueError(f"cup tilt_deg = {cup.tilt_deg} must be in [0, 90]")
+    if not 0.0 < cup.outer_max_m <= 200.0:
+        raise ValueError(f"cup outer_max_m = {cup.outer_max_m} must be in (0, 200]")
+    if not 0.0 <= cup.offset_m <= 50.0:
+        raise ValueError(f"cup offset_m = {cup.offset_m} must be in [0, 50]")
 
 
 def _spec(
@@ -178,6 +225,7 @@ def _spec(
     radius_range_m: tuple[float, float] = (4.0, 10.0),
     time_limit_scale: float = 1.0,
     wall: tuple[int, int, float, float, float] = (0, 0, 1.0, 1.0, 0.0),
+    cup: CupRange = NO_CUP,
 ) -> ScenarioSpec:
     w = np.repeat(waypoints[-1:], WAYPOINT_CAPACITY, axis=0)
     w[: len(waypoints)] = waypoints
@@ -215,6 +263,11 @@ def _spec(
         wall_radius_lo_m=f32(wall[2]),
         wall_radius_hi_m=f32(wall[3]),
         wall_gap_hi_m=f32(wall[4]),
+        cup_count=jnp.asarray(cup.count, jnp.int32),
+        cup_ranges=f32([*cup.shell_m, *cup.sphere_m, *np.deg2rad(cup.half_angle_deg), *cup.jitter_m]),
+        cup_tilt=f32(np.deg2rad(cup.tilt_deg)),
+        cup_offset_m=f32(cup.offset_m),
+        cup_outer_max_m=f32(cup.outer_max_m),
     )
 
 
@@ -263,6 +316,8 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         return random_spec(
             ((1 / 6, 5 / 6, True), (1 / 6, 5 / 6, True)), obstacle_capacity=cap, wall=(3, WALL_SLOTS, 3.0, 6.0, 3.0)
         )
+    if name == "train_cups":  # quadjax's extra training world: a random concave cup of spheres (`_place_cup`)
+        return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=CupRange())
     if name == "horizontal":
         c, r = _stack_column(1)
         return fixed_spec([[0, 0, 0], [50, 0.1, 0], [100, 0, 0]], c, r, 5.0, obstacle_capacity, name)
@@ -284,6 +339,7 @@ SCENARIOS = (
     "train",
     "train_walls",
     "train_large",
+    "train_cups",
     "beginner",
     "beginner_off_path",
     "intermediate",
@@ -408,7 +464,9 @@ def generate_world(key: jax.Array, spec: ScenarioSpec) -> World:
     n = jnp.where(spec.random_path, RANDOM_PATH_WAYPOINTS, spec.num_waypoints)
     path = qpath.make_path(waypoints, n)
     k_obs, k_wall = jax.random.split(k_obs)
+    k_wall, k_cup = jax.random.split(k_wall)
     centers, radii, mask = _place_wall(k_wall, spec, path, spec.centers, spec.radii, spec.mask)
+    centers, radii, mask = _place_cup(k_cup, spec, path, centers, radii, mask)
     centers, radii, mask = _place_random_obstacles(k_obs, spec, path, centers, radii, mask)
     noise = jax.random.uniform(k_start, (3,), minval=-1.0, maxval=1.0) * spec.start_noise_m
     return World(
@@ -435,6 +493,46 @@ def _place_wall(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask)
     centers = centers.at[:WALL_SLOTS].set(jnp.where(in_wall[:, None], wall_c, centers[:WALL_SLOTS]))
     radii = radii.at[:WALL_SLOTS].set(jnp.where(in_wall, r, radii[:WALL_SLOTS]))
     mask = mask.at[:WALL_SLOTS].set(in_wall | mask[:WALL_SLOTS])
+    return centers, radii, mask
+
+
+def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
+    """A cup (training world kind): ``cup_count`` spheres on a spherical cap around the path's midpoint c.
+
+    Shell radius R, sphere radius r, cap half-angle theta and jitter j are drawn from ``cup_ranges`` (R at
+    most ``cup_outer_max_m`` - r, so that the rim can be passed within the action's reach); the
+    cap's axis a is the midpoint tangent tilted by up to ``cup_tilt`` in a random direction, and c is moved
+    by up to ``cup_offset_m`` in the normal plane. Sphere i sits at c + R (cos phi_i a + sin phi_i e(psi_i))
+    + U(-j, j)^3, on a Fibonacci spiral of the cap (cos phi_i = 1 - (1 - cos theta)(i + 1/2)/N, psi_i = i x
+    the golden angle + a random phase): a concave obstacle open toward the quadcopter, whose only way past is
+    around the rim, the path itself running into its bottom. A training world only (quadjax's addition):
+    concave traps are where reactive avoidance fails (thesis 4.2.3, the dead-end)."""
+    ks = jax.random.split(key, 8)
+    lo, hi = spec.cup_ranges[0::2], spec.cup_ranges[1::2]
+    shell, sphere, theta, jit = lo + (hi - lo) * jax.random.uniform(ks[0], (4,))
+    shell = jnp.maximum(jnp.minimum(shell, spec.cup_outer_max_m - sphere), 0.0)
+    base, tan, nrm, bin_ = qpath.frame(path, 0.5 * path.length)
+    tilt_dir = jax.random.uniform(ks[1], (), maxval=2.0 * jnp.pi)
+    tilt = jax.random.uniform(ks[2], (), maxval=1.0) * spec.cup_tilt
+    side = jnp.cos(tilt_dir) * nrm + jnp.sin(tilt_dir) * bin_
+    axis = jnp.cos(tilt) * tan + jnp.sin(tilt) * side
+    e1 = jnp.cos(tilt) * side - jnp.sin(tilt) * tan  # completes (axis, e1, e2) orthonormal
+    e2 = jnp.cross(axis, e1)
+    off = jax.random.uniform(ks[3], (2,), minval=-1.0, maxval=1.0) * spec.cup_offset_m
+    centre = base + off[0] * nrm + off[1] * bin_
+    n = spec.cup_count
+    i = jnp.arange(CUP_SLOTS, dtype=jnp.float32)
+    cos_phi = 1.0 - (1.0 - jnp.cos(theta)) * (i + 0.5) / jnp.maximum(n, 1).astype(jnp.float32)
+    sin_phi = jnp.sqrt(jnp.clip(1.0 - cos_phi * cos_phi, 0.0, 1.0))
+    psi = i * GOLDEN_ANGLE + jax.random.uniform(ks[4], (), maxval=2.0 * jnp.pi)
+    ring = jnp.cos(psi)[:, None] * e1 + jnp.sin(psi)[:, None] * e2
+    cup_c = centre + shell * (cos_phi[:, None] * axis + sin_phi[:, None] * ring)
+    cup_c = cup_c + jit * jax.random.uniform(ks[5], (CUP_SLOTS, 3), minval=-1.0, maxval=1.0)
+    in_cup = jnp.arange(CUP_SLOTS) < n
+    k = min(CUP_SLOTS, centers.shape[0])
+    centers = centers.at[:k].set(jnp.where(in_cup[:k, None], cup_c[:k], centers[:k]))
+    radii = radii.at[:k].set(jnp.where(in_cup[:k], sphere, radii[:k]))
+    mask = mask.at[:k].set(in_cup[:k] | mask[:k])
     return centers, radii, mask
 
 

@@ -364,3 +364,80 @@ def test_stack_specs_needs_one_capacity():
         qscen.stack_specs([a, b])
     stacked = qscen.stack_specs([a, qscen.named_spec("helix")])
     chex.assert_trees_all_equal(qscen.select_spec(stacked, 1), qscen.named_spec("helix"))
+
+
+# --------------------------------------------------------------------------------------------------------
+# train_cups: a random concave cup of spheres (quadjax's training world kind)
+# --------------------------------------------------------------------------------------------------------
+def _frame_at_mid(w: qscen.World, k: int):
+    """Midpoint and unit tangent of world k's path, by finite differences of the path points (NumPy)."""
+    f = np.array([0.5 - 1e-3, 0.5, 0.5 + 1e-3])
+    u = np.asarray(w.path.length)[k] * f
+    pts = np.asarray(points_many(jax.tree.map(lambda x: x[k : k + 1], w.path), jnp.asarray(u[None], jnp.float32)))[0]
+    t = pts[2] - pts[0]
+    return pts[1].astype(np.float64), t / np.linalg.norm(t)
+
+
+def test_cup_geometry_without_randomness_is_an_equal_area_spiral_on_the_cap():
+    n, shell, r, theta = qscen.CUP_SLOTS, 7.0, 3.0, 90.0
+    cup = qscen.CupRange(count=n, shell_m=(shell, shell), sphere_m=(r, r), half_angle_deg=(theta, theta),
+                         jitter_m=(0.0, 0.0), tilt_deg=0.0, offset_m=0.0)
+    w = worlds(qscen.random_spec((), cup=cup), seed=3)
+    for k in range(4):
+        mid, tan = _frame_at_mid(w, k)
+        m = np.asarray(w.mask)[k]
+        assert m[:n].all() and not m[n:].any()
+        c = np.asarray(w.centers, np.float64)[k, :n] - mid
+        np.testing.assert_allclose(np.asarray(w.radii)[k, :n], r, rtol=1e-6)
+        np.testing.assert_allclose(np.linalg.norm(c, axis=-1), shell, atol=2e-3)
+        # cos(phi_i) = 1 - (1 - cos theta)(i + 1/2)/N: equal areas of the cap, the bottom first, open backwards.
+        cos_phi = c @ tan / shell
+        np.testing.assert_allclose(cos_phi, 1.0 - (np.arange(n) + 0.5) / n, atol=2e-3)
+        # Successive spheres turn by the golden angle about the axis.
+        lat = c - np.outer(c @ tan, tan)
+        lat /= np.linalg.norm(lat, axis=-1, keepdims=True)
+        turn = np.arccos(np.clip(np.sum(lat[1:] * lat[:-1], -1), -1, 1))
+        golden = np.pi * (3.0 - np.sqrt(5.0))
+        np.testing.assert_allclose(turn, min(golden, 2 * np.pi - golden), atol=1e-2)
+
+
+def test_train_cups_block_the_path_but_leave_the_rim_within_reach():
+    w = worlds(qscen.named_spec("train_cups"), seed=4)
+    cup = qscen.CupRange()
+    fractions = np.linspace(0.3, 0.7, 801)
+    pts = path_points(w, fractions)
+    blocked = 0
+    for k in range(NUM_WORLDS):
+        mid, tan = _frame_at_mid(w, k)
+        m = np.asarray(w.mask)[k]
+        assert m[: cup.count].all() and m.sum() <= cup.count + 1
+        c = np.asarray(w.centers, np.float64)[k, : cup.count]
+        r = float(np.asarray(w.radii)[k, 0])
+        assert cup.sphere_m[0] - 1e-5 <= r <= cup.sphere_m[1] + 1e-5
+        np.testing.assert_allclose(np.asarray(w.radii)[k, : cup.count], r)
+        # Every sphere within shell + centre offset + jitter of the midpoint, and its outer edge within
+        # outer_max (+ the same slack) of it: the rim can be passed inside the action's +-10 m square corners.
+        slack = np.sqrt(2.0) * cup.offset_m + np.sqrt(3.0) * cup.jitter_m[1] + 1e-3
+        dist = np.linalg.norm(c - mid, axis=-1)
+        assert np.all(dist <= min(cup.shell_m[1], cup.outer_max_m - r) + slack)
+        lateral = np.linalg.norm((c - mid) - np.outer((c - mid) @ tan, tan), axis=-1)
+        assert np.all(lateral + r <= cup.outer_max_m + slack)
+        # Blocking: the path itself comes within r + 1 m (a collision) of a cup sphere.
+        gap = np.linalg.norm(pts[k][:, None] - c[None], axis=-1).min() - r
+        blocked += gap < 1.0
+    assert blocked >= 0.8 * NUM_WORLDS, f"only {blocked}/{NUM_WORLDS} cups block the path"
+
+
+@pytest.mark.parametrize("cup, message", [
+    (qscen.CupRange(count=qscen.CUP_SLOTS + 1), "cup count"),
+    (qscen.CupRange(shell_m=(9.0, 5.0)), "cup shell_m"),
+    (qscen.CupRange(sphere_m=(-1.0, 2.0)), "cup sphere_m"),
+    (qscen.CupRange(half_angle_deg=(10.0, 190.0)), "cup half_angle_deg"),
+    (qscen.CupRange(tilt_deg=120.0), "cup tilt_deg"),
+    (qscen.CupRange(outer_max_m=0.0), "cup outer_max_m"),
+])
+def test_bad_cup_ranges_name_the_field(cup, message):
+    with pytest.raises(ValueError, match=message):
+        qscen.random_spec((), cup=cup)
+    with pytest.raises(ValueError, match="wall or a cup"):
+        qscen.random_spec((), cup=qscen.CupRange(), wall=(3, 4, 1.0, 2.0, 0.0))
