@@ -89,6 +89,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="worlds generated per family of --suite novel (episodes draw from them uniformly)")
     p.add_argument("--seed", type=int, default=12345, help="evaluation seed (training never uses seeds >= 10000)")
     p.add_argument("--scenario-file", action="append", default=[], help="custom world (JSON/YAML); repeatable")
+    p.add_argument("--only", action="append", default=[], metavar="ROW",
+                   help="evaluate only this row of --suite (repeatable); each row keeps its seed within the suite, "
+                        "so its numbers equal the full suite's")
     p.add_argument("--json", dest="json_file", default=None, help="write the results as JSON")
     p.add_argument("--plots", default=None, help="directory for figures")
     p.add_argument("--devices", type=int, default=None,
@@ -108,6 +111,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             p.error(f"--scenario-file {f}: no such file")
     if args.suite == "custom" and not args.scenario_file:
         p.error("--suite custom needs at least one --scenario-file")
+    bad = [r for r in args.only if r not in SUITES[args.suite]]
+    if bad:
+        p.error(f"--only {bad[0]}: not a row of --suite {args.suite} (rows: {', '.join(SUITES[args.suite])})")
     return args
 
 
@@ -152,6 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     runners: dict[int, object] = {}
     t_all = time.time()
     for i, (row_name, scenario) in enumerate(worlds):
+        if args.only and row_name not in args.only and i < len(SUITES[args.suite]):
+            continue
         if row_name in novel.FAMILIES:  # a seeded family of generated worlds; the evaluation seed picks them
             env = qenv.make(novel.family_specs(row_name, args.seed + i, args.novel_worlds))
         else:

@@ -30,6 +30,7 @@ from flax import struct
 from quadjax import path as qpath
 from quadjax.controller import cap_norm
 
+ACTION_DIM = 2  # a = (c_n, c_b) / action scale (eq 3.27)
 BEHIND_M = 1.0  # how far behind the anchor the offset's Taylor expansion is used [m]
 MAX_SLOPE = 4.0  # bound on |do/du| carried from one alternative path to the next
 

@@ -10,7 +10,6 @@ import time
 from typing import Any
 
 import jax
-import jax.numpy as jnp
 
 import quadjax.env as qenv
 from quadjax import devices as qdev
@@ -38,7 +37,7 @@ def bench_sim(num_envs: int, scenario: str = "expert", agent_steps: int = 100, r
     _, state = jax.jit(env.batch_reset)(jax.random.split(jax.random.PRNGKey(seed), num_envs), params)
     step = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))
     keys = jax.random.split(jax.random.PRNGKey(seed + 1), num_envs)
-    actions = jnp.zeros((num_envs, 2), jnp.float32)
+    actions = env.action_space.zeros((num_envs,))
 
     @jax.jit
     def run(state):
@@ -74,7 +73,7 @@ def bench_env(
         def body(c, _):
             s, key = c
             key, k_a, k_s = jax.random.split(key, 3)
-            a = jax.random.uniform(k_a, (num_envs, 2), minval=-1.0, maxval=1.0)
+            a = jax.random.uniform(k_a, (num_envs, *env.action_space.shape), minval=-1.0, maxval=1.0)
             return (step(jax.random.split(k_s, num_envs), s, a, params)[1], key), None
 
         return jax.lax.scan(body, carry, None, length=agent_steps)[0]

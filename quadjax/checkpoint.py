@@ -23,7 +23,8 @@ import yaml
 from flax import serialization
 
 from quadjax.config import TrainConfig, from_dict, to_dict
-from quadjax.ppo import ObsNorm, RunnerState, make_policy_apply
+from quadjax.normalization import ObsNorm
+from quadjax.ppo import RunnerState, make_policy_apply
 
 FORMAT = "quadjax-ppo"
 VERSION = 1

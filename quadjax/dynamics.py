@@ -11,7 +11,6 @@ import jax.numpy as jnp
 
 from quadjax.params import QuadParams
 
-STATE_DIM = 12
 # A state is declared diverged beyond these magnitudes (or when non-finite).
 MAX_PITCH_RAD = jnp.deg2rad(89.0)
 MAX_POSITION_M = 1.0e5

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, TypedDict
 
 import jax
 import jax.numpy as jnp
@@ -36,11 +36,36 @@ from quadjax import lidar as qlidar
 from quadjax import path as qpath
 from quadjax import reward as qreward
 from quadjax import scenarios as qscen
+from quadjax import spaces as qspaces
 from quadjax.controller import ControllerState, control, init_controller
 from quadjax.dynamics import rotation_matrix, safe_step
 from quadjax.params import ControllerGains, QuadParams, check_range
 
 Obs = dict[str, jax.Array]
+
+
+class StepInfo(TypedDict):
+    """What `QuadEnv.step_env` reports besides (obs, state, reward, terminated, truncated); scalars per env.
+
+    `QuadEnv.step` and ``batch_step`` add ``final_obs`` (the observation before an auto-reset)."""
+
+    success: jax.Array  # bool: reached the end of the path (eq 3.40) without crashing
+    collision: jax.Array  # bool: within safety_radius_m of a sphere surface
+    diverged: jax.Array  # bool: the simulator left its valid range (ends the episode as a failure)
+    below_min_reward: jax.Array  # bool: the return fell below r_min (thesis 3.4)
+    timeout: jax.Array  # bool: the time limit truncated the episode (not a termination)
+    done: jax.Array  # bool: terminated or truncated
+    progression: jax.Array  # fraction of the original path's length reached (eq 3.39)
+    path_error: jax.Array  # distance to the original path after the last sub-step [m]
+    ape_m: jax.Array  # average path error of the episode so far (eq 3.37) [m]
+    episode_return: jax.Array  # sum of the agent-step rewards so far
+    episode_length: jax.Array  # int32 agent steps so far
+    sim_steps: jax.Array  # int32 simulation steps so far
+    scenario_index: jax.Array  # int32 which mixture component the episode came from
+
+
+#: The keys of `StepInfo`, in its order.
+INFO_KEYS: tuple[str, ...] = tuple(StepInfo.__annotations__)
 
 
 @struct.dataclass
@@ -91,7 +116,7 @@ class EnvState:
     offset: qaction.OffsetPath
     u_path: jax.Array  # closest point on the original path [m]
     u_follow: jax.Array  # closest point on the alternative path (original-path arc length) [m]
-    lidar: jax.Array  # (15, 15) closeness of the latest scan
+    lidar: jax.Array  # (NUM_ELEVATION, NUM_AZIMUTH) closeness of the latest scan
     sim_step: jax.Array  # simulation steps in this episode
     agent_step: jax.Array  # agent steps in this episode
     episode_return: jax.Array
@@ -120,16 +145,27 @@ class QuadEnv:
         return self._default_params.sim_substeps
 
     @property
-    def action_shape(self) -> tuple[int]:
-        return (2,)
+    def observation_space(self) -> dict[str, qspaces.Box]:
+        """The declared observation space (`quadjax.spaces.OBSERVATION_SPACE`)."""
+        return qspaces.OBSERVATION_SPACE
+
+    @property
+    def action_space(self) -> qspaces.Box:
+        """The declared action space (`quadjax.spaces.ACTION_SPACE`)."""
+        return qspaces.ACTION_SPACE
+
+    @property
+    def action_shape(self) -> tuple[int, ...]:
+        return self.action_space.shape
 
     @property
     def observation_shapes(self) -> dict[str, tuple[int, ...]]:
-        return {"lidar": (qlidar.NUM_ELEVATION, qlidar.NUM_AZIMUTH), "nav": (12,)}
+        return {k: box.shape for k, box in self.observation_space.items()}
 
     # ----------------------------------------------------------------------------------------------------
     def observe(self, state: EnvState, params: EnvParams) -> Obs:
-        """o = [o_n, o_l] (eq 3.28-3.29): attitude/pi, n, b and p_Delta - p in the body frame (R^T), LiDAR."""
+        """o = [o_n, o_l] (eq 3.28-3.29): attitude/pi, n, b and p_Delta - p in the body frame (R^T), LiDAR
+        (in the order of `quadjax.spaces.NAV_FIELDS`)."""
         path = state.world.path
         u_look = jnp.minimum(state.u_path + params.lookahead_m, path.length)
         p_look, _, n, b = qpath.frame(path, u_look)
@@ -182,7 +218,7 @@ class QuadEnv:
 
     def step_env(
         self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams
-    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, dict[str, Any]]:
+    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, StepInfo]:
         """One agent step without auto-reset (see module docstring)."""
         del key  # the dynamics are deterministic
         world = state.world
@@ -267,26 +303,26 @@ class QuadEnv:
             scenario_index=state.scenario_index,
         )
         obs = self.observe(new_state, params)
-        info = {
-            "success": acc["success"],
-            "collision": acc["collision"],
-            "diverged": acc["diverged"],
-            "below_min_reward": below_min & ~(acc["success"] | acc["collision"] | acc["diverged"]),
-            "timeout": truncated,
-            "done": terminated | truncated,
-            "progression": u_path / path.length,
-            "path_error": acc["last_error"],  # distance after the last applied sub-step
-            "ape_m": new_state.path_error_sum / jnp.maximum(sim_step, 1).astype(jnp.float32),
-            "episode_return": episode_return,
-            "episode_length": new_state.agent_step,
-            "sim_steps": sim_step,
-            "scenario_index": state.scenario_index,
-        }
+        info = StepInfo(
+            success=acc["success"],
+            collision=acc["collision"],
+            diverged=acc["diverged"],
+            below_min_reward=below_min & ~(acc["success"] | acc["collision"] | acc["diverged"]),
+            timeout=truncated,
+            done=terminated | truncated,
+            progression=u_path / path.length,
+            path_error=acc["last_error"],  # distance after the last applied sub-step
+            ape_m=new_state.path_error_sum / jnp.maximum(sim_step, 1).astype(jnp.float32),
+            episode_return=episode_return,
+            episode_length=new_state.agent_step,
+            sim_steps=sim_step,
+            scenario_index=state.scenario_index,
+        )
         return obs, new_state, reward, terminated, truncated, info
 
     def step(
         self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams
-    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, dict[str, Any]]:
+    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, StepInfo]:
         """`step_env` with auto-reset of a finished episode (final observation in ``info["final_obs"]``)."""
         k_step, k_reset = jax.random.split(key)
         obs, new_state, reward, terminated, truncated, info = self.step_env(k_step, state, action, params)
@@ -307,7 +343,7 @@ class QuadEnv:
 
     def batch_step(
         self, keys: jax.Array, states: EnvState, actions: jax.Array, params: EnvParams
-    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, dict[str, Any]]:
+    ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, StepInfo]:
         """Same result as ``vmap(step)`` but world generation runs only when some environment finished."""
         split = jax.vmap(jax.random.split)(keys)
         k_step, k_reset = split[:, 0], split[:, 1]

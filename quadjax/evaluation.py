@@ -19,6 +19,7 @@ from jax.sharding import Mesh
 
 from quadjax import devices as qdev
 from quadjax.env import EnvParams, QuadEnv
+from quadjax.spaces import ACTION_SPACE
 
 # policy(obs_batch, key) -> actions (N, 2). A *privileged* policy (attribute ``privileged = True``, e.g. the
 # planner of `quadjax.planner`) is called as policy(obs_batch, key, env_states, env_params): it may read the world.
@@ -48,7 +49,7 @@ OUTCOME_KEYS = (
 def zero_policy(obs: dict[str, jax.Array], key: jax.Array) -> jax.Array:
     """The controller alone: the waypoint stays on the original path (a = 0)."""
     del key
-    return jnp.zeros(obs["nav"].shape[:-1] + (2,), jnp.float32)
+    return ACTION_SPACE.zeros(obs["nav"].shape[:-1])
 
 
 def _freeze(done: jax.Array, old, new):
@@ -145,6 +146,28 @@ def summarize(outcomes: dict[str, Any], scenario: str) -> dict[str, Any]:
     }
 
 
-def average_path_error(distances: np.ndarray) -> float:
-    """APE of one episode: mean over simulation steps of the distance to the closest path point (eq 3.37)."""
-    return float(np.mean(np.asarray(distances, np.float64)))
+def make_policy_evaluator(trainer, num_episodes: int | None = None, seed: int | None = None):
+    """For a `quadjax.ppo.Trainer`: compiled ``evaluate(params, obs_norm[, env_params]) -> {"eval_success_rate",
+    ...}``, complete episodes of the deterministic policy (the Gaussian's mean) in the training scenario(s).
+    The worlds are the same at every evaluation of a run (a fixed key), so the curve compares policies."""
+    from quadjax import ppo
+
+    config = trainer.config
+    episodes = config.eval_episodes if num_episodes is None else num_episodes
+    policy_apply = ppo.make_policy_apply(config)
+    key = jax.random.fold_in(ppo.seed_key(config.seed if seed is None else seed), 10_000)
+
+    @jax.jit
+    def outcomes(params, obs_norm, env_params):
+        def policy(obs, k):
+            return policy_apply(params, obs_norm, obs, deterministic=True)
+
+        return make_episode_runner(trainer.env, policy, episodes)(key, env_params)
+
+    def evaluate(params, obs_norm, env_params=None) -> dict:
+        env_params = trainer.env_params if env_params is None else env_params
+        row = summarize(jax.device_get(outcomes(params, obs_norm, env_params)), "train")
+        keys = ("success_rate", "collision_rate", "timeout_rate", "progression", "ape_m", "mean_return")
+        return {f"eval_{k}": float(row[k]) for k in keys}
+
+    return evaluate

@@ -45,40 +45,27 @@ except ImportError:  # pragma: no cover - gymnasium 1.0 has no AutoresetMode enu
     SAME_STEP = "same-step"
 
 from quadjax import env as qenv
-from quadjax import lidar as qlidar
+from quadjax import spaces as qspaces
 
 ENV_ID = "quadjax/Quadcopter-v0"
 
-# Scalar per-episode quantities copied from the functional env's info into Gymnasium's info dicts.
-INFO_KEYS = (
-    "success",
-    "collision",
-    "diverged",
-    "below_min_reward",
-    "timeout",
-    "progression",
-    "path_error",
-    "ape_m",
-    "episode_return",
-    "episode_length",
-    "sim_steps",
-    "scenario_index",
-)
+# Scalar per-episode quantities copied from the functional env's `StepInfo` into Gymnasium's info dicts.
+INFO_KEYS = tuple(k for k in qenv.INFO_KEYS if k != "done")
+
+
+def _box(box: qspaces.Box) -> spaces.Box:
+    return spaces.Box(box.low, box.high, box.shape, np.dtype(box.dtype))
 
 
 def observation_space() -> spaces.Dict:
-    """LiDAR closeness in [0, 1] (eq 3.30) and the 12 navigation values (eq 3.28-3.29, unbounded)."""
-    return spaces.Dict(
-        {
-            "lidar": spaces.Box(0.0, 1.0, (qlidar.NUM_ELEVATION, qlidar.NUM_AZIMUTH), np.float32),
-            "nav": spaces.Box(-np.inf, np.inf, (12,), np.float32),
-        }
-    )
+    """The env's declared observation space (`quadjax.spaces`): LiDAR closeness in [0, 1] (eq 3.30) and the
+    navigation values (eq 3.28-3.29, unbounded)."""
+    return spaces.Dict({k: _box(b) for k, b in qspaces.OBSERVATION_SPACE.items()})
 
 
 def action_space() -> spaces.Box:
-    """(c_n, c_b) / 10 m in [-1, 1]^2 (eq 3.26-3.27, ERRATA)."""
-    return spaces.Box(-1.0, 1.0, (2,), np.float32)
+    """The env's declared action space: (c_n, c_b) / 10 m in [-1, 1]^2 (eq 3.26-3.27, ERRATA)."""
+    return _box(qspaces.ACTION_SPACE)
 
 
 def _build(scenario: qenv.ScenarioArg, env: qenv.QuadEnv | None, params: qenv.EnvParams | None, overrides):
@@ -205,7 +192,7 @@ class QuadjaxVectorEnv(VectorEnv):
     def step(self, actions):
         if self.states is None:
             raise RuntimeError("QuadjaxVectorEnv.step called before reset()")
-        actions = jnp.asarray(np.asarray(actions, np.float32).reshape(self.num_envs, 2))
+        actions = jnp.asarray(np.asarray(actions, np.float32).reshape(self.num_envs, *qspaces.ACTION_SPACE.shape))
         self._key, (obs, self.states, reward, terminated, truncated, info) = self._step_fn(
             self._key, self.states, actions, self.params
         )

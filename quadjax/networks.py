@@ -28,6 +28,9 @@ import jax.numpy as jnp
 import numpy as np
 from flax import linen as nn
 
+from quadjax.action import ACTION_DIM
+from quadjax.spaces import Box, zeros_obs
+
 ACTIVATIONS: dict[str, Callable[[jax.Array], jax.Array]] = {
     "tanh": jnp.tanh,
     "relu": nn.relu,
@@ -156,7 +159,8 @@ class MLP(nn.Module):
 
 
 class ActorCritic(nn.Module):
-    """Gaussian actor and value critic on ``{"lidar": (..., 15, 15), "nav": (..., 12)}`` observations.
+    """Gaussian actor and value critic on ``{"lidar": (..., NUM_ELEVATION, NUM_AZIMUTH), "nav": (..., NAV_DIM)}``
+    observations (`quadjax.spaces`).
 
     Returns ``(action_mean (..., action_dim), log_std (action_dim,), value (...))``. The log-std is a free,
     state-independent parameter (Stable-Baselines3's ``DiagGaussianDistribution``). With
@@ -173,7 +177,7 @@ class ActorCritic(nn.Module):
     actor_hidden: Sequence[int] = (128, 64, 32)
     critic_hidden: Sequence[int] = (128, 64, 32)
     activation: str = "tanh"
-    action_dim: int = 2
+    action_dim: int = ACTION_DIM
     log_std_init: float = 0.0
 
     def _encoder(self, name: str) -> LidarEncoder:
@@ -202,12 +206,9 @@ class ActorCritic(nn.Module):
         return mean, log_std, value
 
 
-def example_obs(batch_shape: tuple[int, ...] = ()) -> dict[str, jax.Array]:
-    """Zero observation with the environment's shapes (for ``init``)."""
-    return {
-        "lidar": jnp.zeros((*batch_shape, 15, 15), jnp.float32),
-        "nav": jnp.zeros((*batch_shape, 12), jnp.float32),
-    }
+def example_obs(batch_shape: tuple[int, ...] = (), space: dict[str, Box] | None = None) -> dict[str, jax.Array]:
+    """Zero observation of the declared observation space (default: the env's) for ``init``."""
+    return zeros_obs(space, batch_shape)
 
 
 def param_count(params) -> int:

@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -179,7 +180,8 @@ def flight_animation(
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     img = axl.imshow(
-        np.zeros((15, 15)), vmin=0, vmax=1, cmap="inferno", origin="lower", aspect="auto",
+        np.zeros((qlidar.NUM_ELEVATION, qlidar.NUM_AZIMUTH)), vmin=0, vmax=1, cmap="inferno", origin="lower",
+        aspect="auto",
         extent=(az[0] - 12, az[-1] + 12, el[0] - 6.4, el[-1] + 6.4),
     )
     axl.set_xlabel("azimuth [deg] (0 = heading)")
@@ -200,3 +202,116 @@ def flight_animation(
     anim.save(f, writer=PillowWriter(fps=10))
     plt.close(fig)
     return f
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Learning curves of a training run (metrics.jsonl rows)
+# ---------------------------------------------------------------------------------------------------------
+def _rolling(xs, ws, window: int):
+    """Episode-count-weighted rolling mean of per-update values (None where nothing finished)."""
+    out, num, den = [], [], []
+    for x, w in zip(xs, ws, strict=True):
+        ok = x is not None and w
+        num.append(x * w if ok else 0.0)
+        den.append(w if ok else 0.0)
+        n, d = sum(num[-window:]), sum(den[-window:])
+        out.append(n / d if d > 0 else float("nan"))
+    return out
+
+
+def _steps_axes(axes, last_step: float) -> None:
+    """Every panel on the same agent-step range, ticks as 200k / 1.5M (plain integers overlap)."""
+    from matplotlib.ticker import EngFormatter, MaxNLocator
+
+    for ax in axes.flat:
+        ax.set_xlim(0, max(last_step, 1))
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+
+
+def plot_learning_curve(rows: list[dict], path: Path, title: str = "") -> None:
+    """The six panels of a training run from its metrics rows (`quadjax.training.read_metrics`)."""
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), constrained_layout=True)
+    if not rows:
+        fig.savefig(path)
+        plt.close(fig)
+        return
+    steps = [r["agent_steps"] for r in rows]
+    eps = [r.get("episodes") or 0 for r in rows]
+    window = max(1, len(rows) // 25)
+
+    def series(key):
+        return [r.get(key) for r in rows]
+
+    def nanlist(xs):
+        return [float("nan") if x is None else x for x in xs]
+
+    ax = axes[0, 0]
+    ax.scatter(steps, nanlist(series("episode_return")), s=6, alpha=0.35, label="per update")
+    ax.plot(steps, _rolling(series("episode_return"), eps, window), lw=2, label=f"rolling ({window} updates)")
+    ax.set(title="episode return", xlabel="agent steps")
+    ax.legend(fontsize=8)
+    ax = axes[0, 1]
+    for key, colour in (("success_rate", "tab:green"), ("collision_rate", "tab:red"), ("timeout_rate", "tab:gray")):
+        ax.plot(steps, _rolling(series(key), eps, window), color=colour, lw=2, label=key.replace("_rate", ""))
+    evals = [r for r in rows if r.get("eval_success_rate") is not None]
+    if evals:
+        for key, colour in (("eval_success_rate", "tab:green"), ("eval_collision_rate", "tab:red")):
+            ax.plot([r["agent_steps"] for r in evals], [r[key] for r in evals], "o--", color=colour, ms=4,
+                    label=key.replace("_rate", "").replace("_", " ") + " (deterministic)")
+    ax.set(title="episode outcomes (training rollouts; o: evaluation)", xlabel="agent steps", ylim=(-0.02, 1.02))
+    ax.legend(fontsize=8)
+    ax = axes[0, 2]
+    ax.plot(steps, nanlist(series("reward_mean")), lw=1)
+    ax.set(title="mean reward per agent step (rollouts)", xlabel="agent steps")
+    ax = axes[1, 0]
+    ax.plot(steps, _rolling(series("ape_m"), eps, window), lw=2, label="APE [m]")
+    ax.plot(steps, [10 * p for p in _rolling(series("progression"), eps, window)], lw=2, label="10 x progression")
+    ax.set(title="path error and progression", xlabel="agent steps")
+    ax.legend(fontsize=8)
+    ax = axes[1, 1]
+    ax.semilogy(steps, nanlist(series("loss_value")), lw=1, label="value loss")
+    ax.set(title="value loss", xlabel="agent steps")
+    ax = axes[1, 2]
+    ax.plot(steps, nanlist(series("loss_entropy")), lw=1, label="entropy")
+    ax.plot(steps, nanlist(series("action_std")), lw=1, label="action std")
+    ax.plot(steps, [100 * (x or 0) for x in series("loss_approx_kl")], lw=1, label="100 x approx KL")
+    ax.set(title="policy", xlabel="agent steps")
+    ax.legend(fontsize=8)
+    _steps_axes(axes, steps[-1])
+    fig.suptitle(f"PPO training {title}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_seed_curves(runs: list[list[dict]], path: Path, seeds: list[int], title: str = "") -> None:
+    """Learning curves of a multi-seed run: mean +- standard deviation over seeds (rolling means per seed)."""
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), constrained_layout=True)
+    length = min((len(r) for r in runs), default=0)
+    if length:
+        steps = np.asarray([r["agent_steps"] for r in runs[0][:length]])
+        window = max(1, length // 25)
+        panels = (("episode_return", "episode return", True), ("success_rate", "success rate (rollouts)", True),
+                  ("collision_rate", "collision rate (rollouts)", True), ("reward_mean", "mean reward per step", False),
+                  ("loss_value", "value loss", False), ("action_std", "action std", False))
+        for ax, (key, name, per_episode) in zip(axes.flat, panels, strict=True):
+            curves = []
+            for rows in runs:
+                xs = [r.get(key) for r in rows[:length]]
+                if per_episode:
+                    curves.append(_rolling(xs, [r.get("episodes") or 0 for r in rows[:length]], window))
+                else:
+                    curves.append([float("nan") if x is None else x for x in xs])
+            curves = np.asarray(curves, dtype=float)
+            with np.errstate(all="ignore"):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    mean, std = np.nanmean(curves, axis=0), np.nanstd(curves, axis=0)
+            ax.plot(steps, mean, lw=2, label=f"mean of {len(runs)} seeds")
+            ax.fill_between(steps, mean - std, mean + std, alpha=0.3, label="+- std")
+            ax.set(title=name, xlabel="agent steps")
+            ax.legend(fontsize=8)
+        _steps_axes(axes, steps[-1])
+    fig.suptitle(f"PPO training {title} (seeds {seeds[0]}..{seeds[-1]})")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

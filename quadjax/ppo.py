@@ -17,6 +17,11 @@ update) lives in the `RunnerState` -- not in the environment state (PureJaxRL is
 the checkpoint. The runner state also carries the PRNG key, so training can be run in chunks
 (`Trainer.run_updates`) with checkpoints and resumption, bit-identical to one uninterrupted ``train(key)``.
 Per-update metrics come back as arrays from the scan; nothing calls back to the host inside the loop.
+
+Its parts live in their own modules, Brax-style: the losses (GAE, PPO surrogate, distillation) in
+`quadjax.losses`, observation normalisation in `quadjax.normalization`, the network in `quadjax.networks`;
+the training *run* around this program (run directory, checkpoints, resume, callbacks) is
+`quadjax.training.train`.
 """
 
 from __future__ import annotations
@@ -33,7 +38,16 @@ from flax import struct
 from flax.training.train_state import TrainState
 
 from quadjax.config import TrainConfig
+from quadjax.losses import (  # noqa: F401  (re-exported: the names of the PPO program's parts)
+    LossTerms,
+    compute_gae,
+    distillation_loss,
+    distillation_weight,
+    ppo_loss_terms,
+)
 from quadjax.networks import ActorCritic, example_obs
+from quadjax.normalization import ObsNorm, normalize_obs, obs_norm_init, obs_norm_update  # noqa: F401
+from quadjax.spaces import ACTION_SPACE
 
 Obs = dict[str, jax.Array]
 Metrics = dict[str, jax.Array]
@@ -46,7 +60,7 @@ EPISODE_MEAN_KEYS = ("episode_return", "episode_length", "ape_m", "progression")
 # ---------------------------------------------------------------------------------------------------------
 # network and policy
 # ---------------------------------------------------------------------------------------------------------
-def make_network(config: TrainConfig, action_dim: int = 2) -> ActorCritic:
+def make_network(config: TrainConfig, action_dim: int = ACTION_SPACE.shape[0]) -> ActorCritic:
     """The actor-critic of thesis 3.3.3 with the widths/layers of ``config``."""
     return ActorCritic(
         conv_features=config.conv_features,
@@ -66,55 +80,6 @@ def make_network(config: TrainConfig, action_dim: int = 2) -> ActorCritic:
 def distribution(mean: jax.Array, log_std: jax.Array) -> distrax.MultivariateNormalDiag:
     """Diagonal Gaussian policy with state-independent standard deviation exp(log_std)."""
     return distrax.MultivariateNormalDiag(mean, jnp.broadcast_to(jnp.exp(log_std), mean.shape))
-
-
-# ---------------------------------------------------------------------------------------------------------
-# observation normalisation
-# ---------------------------------------------------------------------------------------------------------
-@struct.dataclass
-class ObsNorm:
-    """Running mean and (population) variance of each observation entry, over ``count`` samples."""
-
-    mean: Obs
-    var: Obs
-    count: jax.Array  # float32 (); starts at 1e-4 like Stable-Baselines3's RunningMeanStd
-
-
-def obs_norm_init(shapes: dict[str, tuple[int, ...]] | None = None) -> ObsNorm:
-    obs = example_obs() if shapes is None else {k: jnp.zeros(s, jnp.float32) for k, s in shapes.items()}
-    return ObsNorm(
-        mean={k: jnp.zeros_like(v) for k, v in obs.items()},
-        var={k: jnp.ones_like(v) for k, v in obs.items()},
-        count=jnp.asarray(1e-4, jnp.float32),
-    )
-
-
-def obs_norm_update(norm: ObsNorm, batch: Obs) -> ObsNorm:
-    """Merge a batch (leading axis = samples) into the running statistics (Chan et al. parallel update)."""
-    n = jnp.asarray(jax.tree.leaves(batch)[0].shape[0], jnp.float32)
-    total = norm.count + n
-    mean, var = {}, {}
-    for k, x in batch.items():
-        b_mean = jnp.mean(x, axis=0)
-        b_var = jnp.var(x, axis=0)
-        delta = b_mean - norm.mean[k]
-        mean[k] = norm.mean[k] + delta * (n / total)
-        m2 = norm.var[k] * norm.count + b_var * n + jnp.square(delta) * (norm.count * n / total)
-        var[k] = m2 / total
-    return ObsNorm(mean=mean, var=var, count=total)
-
-
-def normalize_obs(norm: ObsNorm, obs: Obs, mode: str, clip: float) -> Obs:
-    """(x - mean) / sqrt(var + 1e-8), clipped to [-clip, clip], for the entries ``mode`` selects.
-
-    ``mode``: "none", "nav" (navigation values only; the LiDAR closeness is already in [0, 1] and sparse) or
-    "all". Works on any leading batch shape.
-    """
-    keys = {"none": (), "nav": ("nav",), "all": tuple(obs)}[mode]
-    return {
-        k: jnp.clip((x - norm.mean[k]) / jnp.sqrt(norm.var[k] + 1e-8), -clip, clip) if k in keys else x
-        for k, x in obs.items()
-    }
 
 
 def make_policy_apply(config: TrainConfig) -> Callable[..., jax.Array]:
@@ -140,95 +105,6 @@ def make_policy_apply(config: TrainConfig) -> Callable[..., jax.Array]:
 
 
 # ---------------------------------------------------------------------------------------------------------
-# GAE and the PPO loss (pure functions of arrays, tested against NumPy references)
-# ---------------------------------------------------------------------------------------------------------
-def compute_gae(
-    rewards: jax.Array,
-    values: jax.Array,
-    next_values: jax.Array,
-    terminated: jax.Array,
-    done: jax.Array,
-    gamma: float,
-    gae_lambda: float,
-) -> tuple[jax.Array, jax.Array]:
-    """Generalized advantage estimates and value targets, time-major ``(T, ...)`` arrays.
-
-    ``next_values[t]`` is the value of the observation that *followed action t in the same episode*: V(o_{t+1})
-    normally, V(final observation) when the episode ended at t. ``terminated[t]``: the episode ended in a
-    terminal state (no bootstrap); ``done[t]`` = terminated or truncated (the advantage recursion stops)::
-
-        delta_t = r_t + gamma (1 - terminated_t) next_values_t - values_t
-        A_t     = delta_t + gamma lambda (1 - done_t) A_{t+1}
-    """
-    not_term = 1.0 - terminated.astype(values.dtype)
-    not_done = 1.0 - done.astype(values.dtype)
-    deltas = rewards + gamma * not_term * next_values - values
-
-    def backward(adv_next, xs):
-        delta, nd = xs
-        adv = delta + gamma * gae_lambda * nd * adv_next
-        return adv, adv
-
-    _, advantages = jax.lax.scan(backward, jnp.zeros_like(values[0]), (deltas, not_done), reverse=True)
-    return advantages, advantages + values
-
-
-class LossTerms(NamedTuple):
-    total: jax.Array
-    policy: jax.Array
-    value: jax.Array
-    entropy: jax.Array
-    approx_kl: jax.Array
-    clip_fraction: jax.Array
-
-
-def ppo_loss_terms(
-    log_prob: jax.Array,
-    old_log_prob: jax.Array,
-    advantages: jax.Array,
-    value: jax.Array,
-    old_value: jax.Array,
-    returns: jax.Array,
-    entropy: jax.Array,
-    *,
-    clip_eps: float,
-    vf_coef: float,
-    ent_coef: float,
-    clip_value_loss: bool = False,
-    value_clip_eps: float = 0.2,
-    normalize_advantages: bool = True,
-) -> LossTerms:
-    """The PPO objective of a minibatch, as Stable-Baselines3 computes it.
-
-    policy  = -mean(min(rho A, clip(rho, 1 - eps, 1 + eps) A)), rho = exp(log_prob - old_log_prob) (eq 2.39)
-    value   = mean((V - R)^2), or mean(max((V - R)^2, (V_old + clip(V - V_old, +-eps_v) - R)^2)) if clipped
-    total   = policy + vf_coef value - ent_coef mean(entropy)
-    A is normalised to zero mean and unit (sample, ddof=0) standard deviation first if asked.
-    """
-    if normalize_advantages:
-        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
-    log_ratio = log_prob - old_log_prob
-    ratio = jnp.exp(log_ratio)
-    surrogate = jnp.minimum(ratio * advantages, jnp.clip(ratio, 1.0 - clip_eps, 1.0 + clip_eps) * advantages)
-    policy_loss = -jnp.mean(surrogate)
-    value_error = jnp.square(value - returns)
-    if clip_value_loss:
-        clipped = old_value + jnp.clip(value - old_value, -value_clip_eps, value_clip_eps)
-        value_error = jnp.maximum(value_error, jnp.square(clipped - returns))
-    value_loss = jnp.mean(value_error)
-    mean_entropy = jnp.mean(entropy)
-    total = policy_loss + vf_coef * value_loss - ent_coef * mean_entropy
-    return LossTerms(
-        total=total,
-        policy=policy_loss,
-        value=value_loss,
-        entropy=mean_entropy,
-        approx_kl=jnp.mean((ratio - 1.0) - log_ratio),  # the low-variance estimator k3
-        clip_fraction=jnp.mean((jnp.abs(ratio - 1.0) > clip_eps).astype(jnp.float32)),
-    )
-
-
-# ---------------------------------------------------------------------------------------------------------
 # training program
 # ---------------------------------------------------------------------------------------------------------
 class Transition(NamedTuple):
@@ -251,23 +127,6 @@ class Batch(NamedTuple):
     target: jax.Array
     label: jax.Array | None  # teacher action (distillation); None without a teacher
     label_mask: jax.Array | None  # 1 where the sample carries a teacher label; None without a teacher
-
-
-def distillation_loss(mean: jax.Array, label: jax.Array, mask: jax.Array) -> jax.Array:
-    """Behaviour-cloning term: mean over labelled samples of |mu(o) - a_teacher|^2 (0 if none is labelled).
-
-    The student's Gaussian mean is regressed on the teacher's action at the states the *student* visited
-    (DAgger's on-policy labelling, Ross et al. 2011), which is what lets a LiDAR-only policy learn from a
-    planner that sees the whole world (Lee et al. 2020, Loquercio et al. 2021)."""
-    err = jnp.sum(jnp.square(mean - label), axis=-1)
-    return jnp.sum(mask * err) / jnp.maximum(jnp.sum(mask), 1.0)
-
-
-def distillation_weight(config: TrainConfig, update: jax.Array) -> jax.Array:
-    """bc_coef annealed linearly to bc_coef_final over the first bc_anneal_fraction of the updates."""
-    span = jnp.maximum(config.bc_anneal_fraction * config.num_updates, 1.0)
-    frac = jnp.clip(update.astype(jnp.float32) / span, 0.0, 1.0)
-    return jnp.asarray(config.bc_coef + (config.bc_coef_final - config.bc_coef) * frac, jnp.float32)
 
 
 def planner_teacher(states: Any, env_params: Any) -> jax.Array:
@@ -343,7 +202,9 @@ def make_trainer(
     config.validate()
     env = make_env(config) if env is None else env
     default_env_params = env.default_params if env_params is None else env_params
-    network = make_network(config, action_dim=2)
+    # The env declares its spaces (`quadjax.spaces`); a stand-in env without them gets the quadcopter's.
+    obs_space = getattr(env, "observation_space", None)
+    network = make_network(config, action_dim=getattr(env, "action_space", ACTION_SPACE).shape[0])
     num_envs, num_steps = config.num_envs, config.num_steps
     batch_size, num_minibatches = config.batch_size, config.num_minibatches
     num_updates = config.num_updates
@@ -372,7 +233,7 @@ def make_trainer(
     def init(key: jax.Array, env_params: Any = None) -> RunnerState:
         env_params = default_env_params if env_params is None else env_params
         key, k_net, k_env = jax.random.split(key, 3)
-        params = network.init(k_net, example_obs((1,)))
+        params = network.init(k_net, example_obs((1,), obs_space))
         train_state = TrainState.create(apply_fn=network.apply, params=params, tx=tx)
         obs, env_state = batch_reset(jax.random.split(k_env, num_envs), env_params)
         obs_norm = obs_norm_update(obs_norm_init({k: v.shape[1:] for k, v in obs.items()}), obs)

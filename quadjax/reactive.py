@@ -25,7 +25,7 @@ from quadjax import lidar as qlidar
 def reactive_action(
     lidar: jax.Array, nav: jax.Array, gain: float = 2.5, cone_deg: float = 70.0, power: float = 2.0
 ) -> jax.Array:
-    """One observation's action, ``lidar`` (15, 15) closeness and ``nav`` (12,) -> (2,) in [-1, 1]."""
+    """One observation's action: ``lidar`` closeness image and ``nav`` vector (`quadjax.spaces`) -> a in [-1, 1]^2."""
     dirs = jnp.asarray(qlidar.ray_directions_body())  # (15, 15, 3)
     ahead = dirs[..., 0] >= np.cos(np.deg2rad(cone_deg))
     c = jnp.where(ahead, lidar, 0.0)

@@ -22,8 +22,8 @@ from quadjax.scenarios import World
 class Trajectory:
     world: World  # leaves (N, ...)
     quad: jax.Array  # (N, T, 12) state after each agent step
-    actions: jax.Array  # (N, T, 2)
-    lidar: jax.Array  # (N, T, 15, 15) scan the action was taken on
+    actions: jax.Array  # (N, T, ACTION_DIM)
+    lidar: jax.Array  # (N, T, NUM_ELEVATION, NUM_AZIMUTH) scan the action was taken on
     rewards: jax.Array  # (N, T)
     path_error: jax.Array  # (N, T) distance to the original path after the step [m]
     valid: jax.Array  # (N, T) bool, True while the episode was running
@@ -57,7 +57,8 @@ def _rollout_fn(env: QuadEnv, policy: PolicyFn, n: int, num_steps: int):
         obs, state = reset(jax.random.split(k_reset, n), params)
         start = state.quad
 
-        example = (state.quad, jnp.zeros((n, 2)), obs["lidar"], jnp.zeros((n,)), jnp.zeros((n,)), jnp.zeros((n,), bool))
+        zeros = jnp.zeros((n,))
+        example = (state.quad, env.action_space.zeros((n,)), obs["lidar"], zeros, zeros, jnp.zeros((n,), bool))
         buffers = jax.tree.map(lambda x: jnp.zeros((num_steps,) + x.shape, x.dtype), example)
 
         def cond(carry):

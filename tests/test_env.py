@@ -35,6 +35,7 @@ from quadjax import env as qenv
 from quadjax import path as qpath
 from quadjax import reward as qreward
 from quadjax import scenarios as qscen
+from quadjax import spaces as qspaces
 
 ZERO = jnp.zeros(2, jnp.float32)
 INFO_KEYS = ("success", "collision", "progression", "path_error", "final_obs", "timeout", "diverged")
@@ -126,6 +127,26 @@ def test_default_capacities_and_names():
     assert env.action_shape == (2,)
     assert env.observation_shapes == {"lidar": (15, 15), "nav": (12,)}
     assert ENV.default_params.scenarios.obstacle_capacity == CAPACITY
+
+
+def test_declared_spaces_and_step_info_are_what_the_env_emits():
+    """The contract of `quadjax.spaces` (thesis: 15 x 15 closeness in [0, 1], 12 navigation values, a in
+    [-1, 1]^2) holds for real observations, and `StepInfo` names exactly the keys a step reports."""
+    space = ENV.observation_space
+    assert {k: (b.shape, b.low, b.high, b.dtype) for k, b in space.items()} == {
+        "lidar": ((15, 15), 0.0, 1.0, "float32"), "nav": ((12,), -np.inf, np.inf, "float32")}
+    assert (ENV.action_space.shape, ENV.action_space.low, ENV.action_space.high) == ((2,), -1.0, 1.0)
+    obs, state = reset(key(3), ENV.default_params)
+    obs2, _, _, _, _, info = step(key(4), state, jnp.array([0.7, -0.3]), ENV.default_params)
+    for o in (obs, obs2):
+        assert set(o) == set(space)
+        for k, box in space.items():
+            assert box.contains(o[k]) and o[k].dtype == jnp.dtype(box.dtype), k
+    assert not space["lidar"].contains(np.full((15, 15), 1.5)) and not space["lidar"].contains(np.zeros((15, 14)))
+    assert set(info) == set(qenv.INFO_KEYS) | {"final_obs"}
+    zeros = qspaces.zeros_obs(batch_shape=(3,))
+    assert {k: v.shape for k, v in zeros.items()} == {"lidar": (3, 15, 15), "nav": (3, 12)}
+    assert sum(n for _, n in qspaces.NAV_FIELDS) == qspaces.NAV_DIM == 12
 
 
 # --------------------------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Batched evaluation (thesis 3.5, eq 3.37-3.40): `summarize` / `average_path_error` on hand-built outcomes and
+"""Batched evaluation (thesis 3.5, eq 3.37-3.40): `summarize` on hand-built outcomes and
 the compiled episode runner end to end (zero action on beginner: the controller alone follows the path)."""
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def _slow_enabled(config) -> bool:
 
 
 # --------------------------------------------------------------------------------------------------------
-# summarize / average_path_error
+# summarize
 # --------------------------------------------------------------------------------------------------------
 def _outcomes(**overrides) -> dict[str, np.ndarray]:
     base = {
@@ -62,11 +62,6 @@ def test_summarize_without_diverged_key_and_with_jax_arrays():
     assert row["diverged_rate"] == pytest.approx(0.25)
     del outcomes["diverged"]
     assert qeval.summarize(outcomes, "x")["diverged_rate"] == 0.0
-
-
-def test_average_path_error():
-    assert qeval.average_path_error([1.0, 2.0, 3.0]) == pytest.approx(2.0)
-    assert qeval.average_path_error(np.full(28_000, 0.05, np.float32)) == pytest.approx(0.05, rel=1e-6)
 
 
 def test_zero_policy_shape():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from flax import struct
 
-from quadjax import ppo
+from quadjax import losses, normalization, ppo
 from quadjax.config import TrainConfig
 
 
@@ -57,7 +57,7 @@ def test_gae_matches_numpy_reference_with_terminations_and_truncations():
     ref_adv, ref_ret = numpy_gae(rewards, values, next_obs_values, final_values, terminated, truncated, gamma, lam)
     done = terminated | truncated
     next_values = np.where(done, final_values, next_obs_values)  # what the trainer builds
-    adv, ret = ppo.compute_gae(
+    adv, ret = losses.compute_gae(
         jnp.asarray(rewards), jnp.asarray(values), jnp.asarray(next_values), jnp.asarray(terminated),
         jnp.asarray(done), gamma, lam,
     )
@@ -72,7 +72,7 @@ def test_gae_bootstraps_truncation_but_not_termination():
     next_v = jnp.asarray([[10.0, 10.0]])  # V(final obs)
     terminated = jnp.asarray([[True, False]])
     done = jnp.asarray([[True, True]])  # env 0 terminated, env 1 truncated
-    adv, _ = ppo.compute_gae(r, v, next_v, terminated, done, gamma, 0.95)
+    adv, _ = losses.compute_gae(r, v, next_v, terminated, done, gamma, 0.95)
     np.testing.assert_allclose(np.asarray(adv[0]), [1.0 - 0.5, 1.0 + 0.9 * 10.0 - 0.5], rtol=1e-6)
 
 
@@ -81,7 +81,7 @@ def test_gae_lambda_one_gives_discounted_returns():
     r = jnp.arange(1.0, T + 1)[:, None]
     v = jnp.zeros((T, 1))
     no = jnp.zeros((T, 1), bool)
-    _, ret = ppo.compute_gae(r, v, jnp.zeros((T, 1)), no, no, 0.5, 1.0)
+    _, ret = losses.compute_gae(r, v, jnp.zeros((T, 1)), no, no, 0.5, 1.0)
     expected = [sum(0.5**k * (t + k + 1) for k in range(T - t)) for t in range(T)]
     np.testing.assert_allclose(np.asarray(ret[:, 0]), expected, rtol=1e-6)
 
@@ -101,7 +101,7 @@ def test_loss_terms_against_hand_computed_values():
     value_loss = np.mean((value - returns) ** 2)  # (0, 1, 1, 16) -> 4.5
     assert value_loss == 4.5
     entropy = np.array([2.0, 2.0, 2.0, 2.0])
-    t = ppo.ppo_loss_terms(
+    t = losses.ppo_loss_terms(
         jnp.asarray(new), jnp.asarray(old), jnp.asarray(adv), jnp.asarray(value), jnp.asarray(old_value),
         jnp.asarray(returns), jnp.asarray(entropy),
         clip_eps=0.2, vf_coef=0.5, ent_coef=0.01, normalize_advantages=False,
@@ -114,7 +114,7 @@ def test_loss_terms_against_hand_computed_values():
     np.testing.assert_allclose(float(t.approx_kl), np.mean(ratio - 1 - np.log(ratio)), rtol=1e-5)
 
     # value clipping (eps 0.2): clipped predictions 0.2, 2.3, 0.2, 4.2 -> errors 0.64, 1.69, 0.64, 10.24
-    clipped = ppo.ppo_loss_terms(
+    clipped = losses.ppo_loss_terms(
         jnp.asarray(new), jnp.asarray(old), jnp.asarray(adv), jnp.asarray(value), jnp.asarray(old_value),
         jnp.asarray(returns), jnp.asarray(entropy),
         clip_eps=0.2, vf_coef=0.5, ent_coef=0.01, clip_value_loss=True, value_clip_eps=0.2,
@@ -123,7 +123,7 @@ def test_loss_terms_against_hand_computed_values():
     np.testing.assert_allclose(float(clipped.value), np.mean([0.64, 1.69, 1.0, 16.0]), rtol=1e-5)
 
     # advantage normalisation: zero mean, unit (population) std before the surrogate
-    normed = ppo.ppo_loss_terms(
+    normed = losses.ppo_loss_terms(
         jnp.asarray(new), jnp.asarray(old), jnp.asarray(adv), jnp.asarray(value), jnp.asarray(old_value),
         jnp.asarray(returns), jnp.asarray(entropy), clip_eps=0.2, vf_coef=0.5, ent_coef=0.01,
     )
@@ -148,9 +148,9 @@ def test_gaussian_log_prob_and_entropy():
 def test_running_statistics_merge_batches_exactly():
     rng = np.random.default_rng(1)
     batches = [rng.normal(3.0, 2.0, size=(n, 12)).astype(np.float32) for n in (7, 1, 30, 5)]
-    norm = ppo.obs_norm_init({"nav": (12,)})
+    norm = normalization.obs_norm_init({"nav": (12,)})
     for b in batches:
-        norm = ppo.obs_norm_update(norm, {"nav": jnp.asarray(b)})
+        norm = normalization.obs_norm_update(norm, {"nav": jnp.asarray(b)})
     everything = np.concatenate(batches)
     np.testing.assert_allclose(np.asarray(norm.mean["nav"]), everything.mean(0), rtol=1e-4, atol=1e-4)
     np.testing.assert_allclose(np.asarray(norm.var["nav"]), everything.var(0), rtol=1e-3)
@@ -158,18 +158,18 @@ def test_running_statistics_merge_batches_exactly():
 
 
 def test_normalize_obs_modes_and_clip():
-    norm = ppo.ObsNorm(
+    norm = normalization.ObsNorm(
         mean={"lidar": jnp.full((15, 15), 0.5), "nav": jnp.ones(12)},
         var={"lidar": jnp.full((15, 15), 0.25), "nav": jnp.full(12, 4.0)},
         count=jnp.asarray(10.0),
     )
     obs = {"lidar": jnp.ones((3, 15, 15)), "nav": jnp.full((3, 12), 100.0)}
-    nav_only = ppo.normalize_obs(norm, obs, "nav", 10.0)
+    nav_only = normalization.normalize_obs(norm, obs, "nav", 10.0)
     np.testing.assert_array_equal(np.asarray(nav_only["lidar"]), 1.0)
     np.testing.assert_allclose(np.asarray(nav_only["nav"]), 10.0)  # (100 - 1) / 2 clipped to 10
-    every = ppo.normalize_obs(norm, obs, "all", 10.0)
+    every = normalization.normalize_obs(norm, obs, "all", 10.0)
     np.testing.assert_allclose(np.asarray(every["lidar"]), 1.0, rtol=1e-6)  # (1 - 0.5) / 0.5
-    none = ppo.normalize_obs(norm, obs, "none", 10.0)
+    none = normalization.normalize_obs(norm, obs, "none", 10.0)
     np.testing.assert_array_equal(np.asarray(none["nav"]), 100.0)
 
 
@@ -334,11 +334,11 @@ def test_distillation_loss_and_weight_against_numpy():
     mask = (rng.random(10) < 0.5).astype(np.float32)
     mask[0] = 1.0
     ref = np.sum(mask * np.sum((mean - label) ** 2, -1)) / mask.sum()
-    got = ppo.distillation_loss(jnp.asarray(mean), jnp.asarray(label), jnp.asarray(mask))
+    got = losses.distillation_loss(jnp.asarray(mean), jnp.asarray(label), jnp.asarray(mask))
     np.testing.assert_allclose(float(got), ref, rtol=1e-5)
-    assert float(ppo.distillation_loss(jnp.asarray(mean), jnp.asarray(label), jnp.zeros(10))) == 0.0
+    assert float(losses.distillation_loss(jnp.asarray(mean), jnp.asarray(label), jnp.zeros(10))) == 0.0
     config = TrainConfig(**TINY, total_steps=8 * 16 * 10, bc_coef=2.0, bc_coef_final=0.5, bc_anneal_fraction=0.5)
-    weights = [float(ppo.distillation_weight(config, jnp.asarray(u))) for u in (0, 2, 5, 9)]
+    weights = [float(losses.distillation_weight(config, jnp.asarray(u))) for u in (0, 2, 5, 9)]
     np.testing.assert_allclose(weights, [2.0, 2.0 - 1.5 * 2 / 5, 0.5, 0.5], rtol=1e-6)
 
 

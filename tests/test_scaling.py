@@ -21,6 +21,7 @@ import numpy as np
 from train_support import REPO, SMOKE, train_script
 
 from quadjax import checkpoint as ckpt
+from quadjax import training
 
 TWO_UPDATES = ["--config", str(SMOKE), "--total-steps", "2048"]
 
@@ -51,9 +52,9 @@ def test_multi_seed_run_equals_the_seeds_one_by_one(tmp_path):
     assert train_script.main([*TWO_UPDATES, "--num-seeds", "2", "--out", str(multi)]) == 0
     assert (multi / "learning_curve.png").read_bytes()[:4] == b"\x89PNG"
     assert train_script.main([*TWO_UPDATES, "--seed", "1", "--out", str(one)]) == 0
-    rows = train_script.read_metrics(multi / "seed_1")
+    rows = training.read_metrics(multi / "seed_1")
     assert [r["seed"] for r in rows] == [1, 1] and [r["update"] for r in rows] == [1, 2]
-    np.testing.assert_allclose(_numbers(rows), _numbers(train_script.read_metrics(one)), rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(_numbers(rows), _numbers(training.read_metrics(one)), rtol=1e-4, atol=1e-5)
     policy = ckpt.load_policy(multi / "seed_1" / ckpt.POLICY_FILE)
     assert policy.config.seed == 1
     _close_trees(policy.params, ckpt.load_policy(one).params)
@@ -181,7 +182,7 @@ def test_two_process_run_stops_together_resumes_and_agrees_with_one_process(tmp_
                                    "--out", str(out)])
     try:
         deadline = time.monotonic() + 240
-        while not train_script.read_metrics(out):
+        while not training.read_metrics(out):
             if any(p.poll() is not None for p in procs):
                 raise AssertionError("a process ended before training:\n" + "\n----\n".join(
                     x[-3000:] for x in _wait_all(procs)))
@@ -200,7 +201,7 @@ def test_two_process_run_stops_together_resumes_and_agrees_with_one_process(tmp_
     assert [p.returncode for p in procs] == [130, 130], "\n----\n".join(x[-3000:] for x in logs)
     assert "2 device(s) cpu over 2 processes" in logs[0] and "checkpoint saved" in logs[0]
     done = ckpt.read(out)["meta"]["update"]
-    assert done >= 1 and [r["update"] for r in train_script.read_metrics(out)][-1] == done
+    assert done >= 1 and [r["update"] for r in training.read_metrics(out)][-1] == done
 
     total = ["--total-steps", str(1024 * (done + 1))]
     procs = _launch_two_processes(["--resume", str(out), *total])
@@ -209,9 +210,9 @@ def test_two_process_run_stops_together_resumes_and_agrees_with_one_process(tmp_
     assert f"resuming from update {done}" in logs[0]
     single = tmp_path / "single"
     assert train_script.main([*TWO_UPDATES, *total, "--out", str(single)]) == 0
-    rows = train_script.read_metrics(out)
+    rows = training.read_metrics(out)
     assert [r["update"] for r in rows] == list(range(1, done + 2))
-    np.testing.assert_allclose(_numbers(rows), _numbers(train_script.read_metrics(single)), rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(_numbers(rows), _numbers(training.read_metrics(single)), rtol=1e-4, atol=1e-5)
     _close_trees(ckpt.load_policy(out).params, ckpt.load_policy(single).params)
 
 

@@ -21,8 +21,10 @@ import yaml
 from train_support import REPO, SMOKE, train_script
 
 from quadjax import checkpoint as ckpt
-from quadjax import ppo
+from quadjax import ppo, training
 from quadjax.config import ConfigError, TrainConfig, from_dict, load_yaml, parse_train_args, to_dict
+from quadjax.evaluation import make_policy_evaluator
+from quadjax.normalization import normalize_obs
 
 
 def _same_tree(a, b) -> bool:
@@ -31,7 +33,7 @@ def _same_tree(a, b) -> bool:
 
 
 def _without_timing(rows):
-    return [{k: v for k, v in r.items() if k not in train_script.TIMING_KEYS} for r in rows]
+    return [{k: v for k, v in r.items() if k not in training.TIMING_KEYS} for r in rows]
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -166,7 +168,7 @@ def test_checkpoint_round_trip_and_continuation(smoke, tmp_path):
     loaded = ckpt.load_policy(policy_path)
     action = ppo.make_policy_apply(config)(loaded.params, loaded.obs_norm, runner.obs)
     mean, _, _ = trainer.network.apply(
-        runner.train_state.params, ppo.normalize_obs(runner.obs_norm, runner.obs, config.obs_norm, config.obs_clip)
+        runner.train_state.params, normalize_obs(runner.obs_norm, runner.obs, config.obs_norm, config.obs_clip)
     )
     np.testing.assert_array_equal(np.asarray(action), np.clip(np.asarray(mean), -1, 1))
     assert loaded.deterministic_policy_fn()(runner.obs, jax.random.PRNGKey(0)).shape == (config.num_envs, 2)
@@ -213,7 +215,7 @@ def test_train_py_writes_a_run_and_resumes_bit_identically(tmp_path, capsys):
         assert (full / name).exists(), name
     assert (full / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert load_yaml(full / "config.yaml") == load_yaml(SMOKE)
-    rows = train_script.read_metrics(full)
+    rows = training.read_metrics(full)
     assert [r["update"] for r in rows] == [1, 2, 3]
     assert [r["agent_steps"] for r in rows] == [1024, 2048, 3072]
     assert rows[0]["sim_steps"] == 10240 and rows[-1]["agent_steps_per_s"] > 0
@@ -225,7 +227,7 @@ def test_train_py_writes_a_run_and_resumes_bit_identically(tmp_path, capsys):
     # a run stopped after 2 updates, then resumed to 3, equals the uninterrupted one
     assert train_script.main(["--config", str(SMOKE), "--out", str(part), "--total-steps", "2048"]) == 0
     assert train_script.main(["--resume", str(part), "--total-steps", "3072"]) == 0
-    assert _without_timing(train_script.read_metrics(part)) == _without_timing(rows)
+    assert _without_timing(training.read_metrics(part)) == _without_timing(rows)
     assert _same_tree(ckpt.load_policy(part).params, ckpt.load_policy(full).params)
     assert "resuming from update 2" in capsys.readouterr().out
 
@@ -247,7 +249,7 @@ def test_sigterm_saves_every_seeds_checkpoint_and_the_run_resumes(tmp_path):
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 180
-        while len(train_script.read_metrics(run / "seed_1")) < 2:
+        while len(training.read_metrics(run / "seed_1")) < 2:
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, "train.py did not start training"
             time.sleep(0.2)
@@ -262,10 +264,10 @@ def test_sigterm_saves_every_seeds_checkpoint_and_the_run_resumes(tmp_path):
     done = metas[0]["update"]
     assert done >= 2 and metas[1]["update"] == done
     for s in (0, 1):
-        assert [r["update"] for r in train_script.read_metrics(run / f"seed_{s}")][-1] == done
+        assert [r["update"] for r in training.read_metrics(run / f"seed_{s}")][-1] == done
     assert train_script.main(["--resume", str(run), "--total-steps", str(1024 * (done + 1))]) == 0
     for s in (0, 1):
-        rows = train_script.read_metrics(run / f"seed_{s}")
+        rows = training.read_metrics(run / f"seed_{s}")
         assert [r["update"] for r in rows] == list(range(1, done + 2)) and {r["seed"] for r in rows} == {s}
         assert ckpt.read(run / f"seed_{s}")["meta"]["update"] == done + 1
 
@@ -298,7 +300,7 @@ def test_ppo_learns_to_avoid_an_obstacle_on_the_path(smoke, tmp_path):
     }))
     dodge = config.replace(scenario=str(world), env_overrides={}, seed=1)
     env_params = ppo.make_env(dodge).default_params
-    evaluate = train_script.make_policy_evaluator(trainer, num_episodes=8)
+    evaluate = make_policy_evaluator(trainer, num_episodes=8)
 
     runner = init(ppo.seed_key(dodge.seed), env_params)
     before = evaluate(runner.train_state.params, runner.obs_norm, env_params)
@@ -311,3 +313,27 @@ def test_ppo_learns_to_avoid_an_obstacle_on_the_path(smoke, tmp_path):
     assert after["eval_success_rate"] >= 0.75 and after["eval_collision_rate"] <= 0.25, after
     assert np.all(np.isfinite(losses))
     assert to_dict(dodge)["scenario"] == str(world)
+
+
+def test_training_library_calls_every_callback(tmp_path):
+    """`quadjax.training.train` (what train.py calls): the hooks see every log line, metrics row (as written to
+    metrics.jsonl), evaluation and checkpoint of the run."""
+    seen: dict[str, list] = {"log": [], "metrics": [], "evaluation": [], "checkpoint": [], "progress": []}
+    callbacks = training.Callbacks(
+        log=seen["log"].append,
+        on_progress=lambda done, rate, row, final: seen["progress"].append((done, final)),
+        on_metrics=lambda seed, row: seen["metrics"].append((seed, row)),
+        on_evaluation=lambda update, seed, res: seen["evaluation"].append((update, seed, res)),
+        on_checkpoint=lambda update, paths: seen["checkpoint"].append((update, [p.name for p in paths])),
+    )
+    config = load_yaml(SMOKE).replace(total_steps=2048, eval_every=2, eval_episodes=2)
+    run = tmp_path / "lib"
+    assert training.train(config, run, callbacks=callbacks) == 0
+    rows = training.read_metrics(run)
+    assert [r for _, r in seen["metrics"]] == rows and [s for s, _ in seen["metrics"]] == [config.seed] * 2
+    assert [(u, s) for u, s, _ in seen["evaluation"]] == [(2, config.seed)]
+    assert seen["evaluation"][0][2]["eval_success_rate"] == rows[-1]["eval_success_rate"]
+    assert seen["checkpoint"][0] == (1, [ckpt.CHECKPOINT_FILE]) and seen["checkpoint"][-1][0] == 2
+    assert seen["progress"][-1] == (2, True)
+    assert any(line.startswith("run directory:") for line in seen["log"])
+    assert (run / ckpt.POLICY_FILE).exists() and (run / training.CURVE_FILE).exists()

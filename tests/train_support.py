@@ -1,4 +1,4 @@
-"""train.py loaded once as a module for the tests that call its functions (it is a script, not in the package)."""
+"""train.py (the command line of `quadjax.training`) loaded once as a module for the tests that call its `main`."""
 
 from __future__ import annotations
 

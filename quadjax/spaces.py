@@ -1,0 +1,64 @@
+"""The environment's declared contract: observation and action spaces (thesis 3.3.1-3.3.2, eq 3.26-3.30).
+
+Everything that needs an observation or action shape -- networks, PPO, the Gymnasium wrapper, rollout,
+evaluation, the benchmarks -- reads it from here (or from `quadjax.env.QuadEnv.observation_space` /
+``action_space``, which return these), never from a literal:
+
+* ``"lidar"``: the (NUM_ELEVATION, NUM_AZIMUTH) closeness image of `quadjax.lidar`, in [0, 1] (eq 3.30);
+* ``"nav"``: the NAV_DIM navigation values of eq 3.28-3.29, in the order of `NAV_FIELDS`, unbounded;
+* action: (c_n, c_b) / action scale in [-1, 1]^ACTION_DIM (eq 3.26-3.27, `quadjax.action`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from quadjax.action import ACTION_DIM
+from quadjax.lidar import NUM_AZIMUTH, NUM_ELEVATION
+
+#: The navigation vector o_n (eq 3.28-3.29), field by field: (name, length).
+NAV_FIELDS: tuple[tuple[str, int], ...] = (
+    ("attitude_over_pi", 3),  # (phi, theta, psi) / pi
+    ("normal_body", 3),  # n at the lookahead point, in the body frame
+    ("binormal_body", 3),  # b at the lookahead point, in the body frame
+    ("lookahead_body", 3),  # p_Delta - p in the body frame [m]
+)
+NAV_DIM = sum(n for _, n in NAV_FIELDS)
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box of ``shape`` with elementwise bounds [low, high] (infinite where unbounded) and a dtype."""
+
+    shape: tuple[int, ...]
+    low: float
+    high: float
+    dtype: str = "float32"
+
+    def zeros(self, batch_shape: tuple[int, ...] = ()) -> jax.Array:
+        return jnp.zeros((*batch_shape, *self.shape), self.dtype)
+
+    def contains(self, x) -> bool:
+        """Whether ``x`` (with any leading batch axes) has this trailing shape and lies within the bounds."""
+        x = np.asarray(x)
+        n = len(self.shape)
+        return bool(x.shape[x.ndim - n :] == self.shape and np.all((x >= self.low) & (x <= self.high)))
+
+
+#: Observation space of `quadjax.env.QuadEnv`: one `Box` per observation key.
+OBSERVATION_SPACE: dict[str, Box] = {
+    "lidar": Box((NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0),
+    "nav": Box((NAV_DIM,), -np.inf, np.inf),
+}
+#: Action space of `quadjax.env.QuadEnv` (the waypoint's lateral offset over the action scale).
+ACTION_SPACE = Box((ACTION_DIM,), -1.0, 1.0)
+
+
+def zeros_obs(space: dict[str, Box] | None = None, batch_shape: tuple[int, ...] = ()) -> dict[str, jax.Array]:
+    """A zero observation of ``space`` (default `OBSERVATION_SPACE`) with leading ``batch_shape``."""
+    space = OBSERVATION_SPACE if space is None else space
+    return {k: box.zeros(batch_shape) for k, box in space.items()}
