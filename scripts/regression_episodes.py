@@ -1,0 +1,40 @@
+"""Outcomes of a few fixed episodes, the reference of tests/test_regression.py.
+
+    python scripts/regression_episodes.py > tests/data/regression_episodes.json
+
+Rerun (and commit the file) only when a change is *meant* to change results -- a new shipped policy, a
+fidelity fix -- and say so in the commit; a refactor must leave the file as it is.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import jax
+import numpy as np
+
+CASES = (  # (name, scenario, policy: None = shipped, "zero" = the controller alone, episodes, seed)
+    ("controller_beginner", "beginner_off_path", "zero", 4, 7),
+    ("shipped_expert", "expert", None, 4, 11),
+)
+KEYS = ("success", "collision", "progression", "ape_m", "episode_return", "sim_steps")
+
+
+def outcomes() -> dict:
+    import quadjax.env as qenv
+    from quadjax.evaluation import make_episode_runner
+    from quadjax.policy import load_policy_fn
+
+    out = {}
+    for name, scenario, policy_arg, episodes, seed in CASES:
+        env = qenv.make(scenario)
+        _, policy = load_policy_fn(policy_arg)
+        res = make_episode_runner(env, policy, episodes)(jax.random.PRNGKey(seed), env.default_params)
+        out[name] = {k: np.asarray(res[k], np.float64).tolist() for k in KEYS}
+    return out
+
+
+if __name__ == "__main__":
+    json.dump(outcomes(), sys.stdout, indent=1)
+    sys.stdout.write("\n")
