@@ -84,6 +84,8 @@ class TrainConfig:
     obs_clip: float = 10.0  # normalised values are clipped to [-obs_clip, obs_clip]
 
     # --- network (thesis 3.3.3, Table 3.5, ERRATA) -------------------------------------------------------
+    encoder: str = "cnn"  # LiDAR encoder by name (quadjax.registry.ENCODERS): "cnn" (thesis), "pointnet" (5.2)
+    encoder_options: dict[str, Any] = dataclasses.field(default_factory=dict)  # the encoder's own fields
     conv_features: tuple[int, ...] = (1,)  # output channels per conv layer
     conv_kernel: int = 5
     conv_stride: int = 2
@@ -172,6 +174,14 @@ class TrainConfig:
         need(self.conv_kernel >= 1 and self.conv_kernel % 2 == 1, "conv_kernel", "must be odd and >= 1")
         need(1 <= self.conv_stride <= 15, "conv_stride", "must be in [1, 15]")
         need(self.encoder_features >= 0, "encoder_features", "must be >= 0 (0: no dense layer)")
+        from quadjax import registry
+
+        need(self.encoder in registry.ENCODERS, "encoder", f"must be one of {tuple(registry.ENCODERS)}")
+        if self.encoder in registry.ENCODERS and self.encoder_options:
+            allowed = registry.option_names(registry.resolve(registry.ENCODERS, self.encoder))
+            unknown = sorted(set(self.encoder_options) - set(allowed))
+            need(not unknown, "encoder_options", f"unknown option(s) {unknown} for encoder {self.encoder!r}; "
+                 f"allowed: {', '.join(allowed)}")
         for name in ("actor_hidden", "critic_hidden"):
             need(all(w >= 1 for w in getattr(self, name)), name, "every width must be >= 1")
         need(self.activation in ACTIVATIONS, "activation", f"must be one of {ACTIVATIONS}")
@@ -258,7 +268,7 @@ def _coerce(name: str, value: Any) -> Any:
             if isinstance(value, Mapping):
                 return {str(k): _number(w) for k, w in value.items()}
             raise TypeError(f"a scenario name or a {{name: weight}} mapping, not {value!r}")
-        if name == "env_overrides":
+        if name in ("env_overrides", "encoder_options"):
             if value is None:
                 return {}
             if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):

@@ -22,6 +22,7 @@ larger encoders can be tried; all inputs may carry any number of leading batch d
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -179,17 +180,21 @@ class ActorCritic(nn.Module):
     activation: str = "tanh"
     action_dim: int = ACTION_DIM
     log_std_init: float = 0.0
+    encoder: str = "cnn"  # `quadjax.registry.ENCODERS` name
+    encoder_options: tuple[tuple[str, Any], ...] = ()  # (field, value) pairs of the selected encoder
 
-    def _encoder(self, name: str) -> LidarEncoder:
-        return LidarEncoder(
-            conv_features=tuple(self.conv_features),
-            kernel_size=self.kernel_size,
-            stride=self.stride,
-            wrap_elevation=self.wrap_elevation,
-            conv_activation=self.conv_activation,
-            dense_features=self.encoder_features,
-            name=name,
-        )
+    def _encoder(self, name: str) -> nn.Module:
+        from quadjax import registry
+
+        cls = registry.resolve(registry.ENCODERS, self.encoder)
+        fields = registry.option_names(cls)
+        options = {"dense_features": self.encoder_features} if "dense_features" in fields else {}
+        if self.encoder == "cnn":  # the thesis encoder keeps its own config fields
+            options |= dict(conv_features=tuple(self.conv_features), kernel_size=self.kernel_size,
+                            stride=self.stride, wrap_elevation=self.wrap_elevation,
+                            conv_activation=self.conv_activation)
+        options |= dict(self.encoder_options)
+        return cls(**options, name=name)
 
     @nn.compact
     def __call__(self, obs: dict[str, jax.Array]) -> tuple[jax.Array, jax.Array, jax.Array]:

@@ -74,6 +74,10 @@ def make_network(config: TrainConfig, action_dim: int = ACTION_SPACE.shape[0]) -
         activation=config.activation,
         action_dim=action_dim,
         log_std_init=config.log_std_init,
+        encoder=config.encoder,
+        encoder_options=tuple(
+            (k, tuple(v) if isinstance(v, list) else v) for k, v in sorted(config.encoder_options.items())
+        ),
     )
 
 
