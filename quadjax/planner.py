@@ -22,8 +22,13 @@ Receding-horizon plan, recomputed at every agent step (pure JAX; jit and vmap ov
    horizon can keep, moving at most one cell sideways per slice.
 4. **Trace** forward from the quadcopter's own cell to the lookahead slice, each time to the neighbour with
    the largest W (ties to the cell nearest the path, which also pulls the plan back onto the path once the
-   obstacles are behind). The plan's world-frame offset at the lookahead slice, expressed in the lookahead
-   point's n/b frame and divided by the action scale, is the action.
+   obstacles are behind; and among those to the left and up: ``side_bias_per_m`` is smaller than the pull to
+   the path, so it never moves a plan off a free path, but where an obstacle is symmetric about the path --
+   a sphere or a cup centred on it -- it makes the choice of side a function of what the quadcopter sees, not
+   of grid-order accidents; a learner regressing on the teacher's actions would otherwise average the
+   symmetric choices to the middle, straight into the obstacle). The plan's world-frame offset at the
+   lookahead slice, expressed in the lookahead point's n/b frame and divided by the action scale, is the
+   action.
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ class PlannerParams:
     max_spheres: int = struct.field(pytree_node=False, default=8)  # nearest spheres considered
     clearance_cap_m: float = 3.0  # clearance beyond this (surface + safety radius) is not worth more
     tie_break_per_m: float = 0.02  # preference for cells near the path among equally wide corridors
+    side_bias_per_m: float = 0.005  # among those, for cells to the left (+h) and above (+v): a consistent teacher
 
     @property
     def num_cells(self) -> int:
@@ -67,6 +73,7 @@ class PlannerParams:
         check_range(o, "max_spheres", self.max_spheres, 1, 4096)
         check_range(o, "clearance_cap_m", self.clearance_cap_m, 0.0, 100.0, low_inclusive=False)
         check_range(o, "tie_break_per_m", self.tie_break_per_m, 0.0, 1.0)
+        check_range(o, "side_bias_per_m", self.side_bias_per_m, 0.0, 1.0)
         return self
 
 
@@ -179,6 +186,7 @@ def plan_offset(
     iy = jnp.clip(jnp.round(rel @ v[0] / planner.cell_m).astype(jnp.int32) + half, 0, num_g - 1)
     steps = jnp.clip(jnp.round(lookahead_m / planner.slice_m).astype(jnp.int32), 1, num_s - 1)
     dist_pen = planner.tie_break_per_m * jnp.sqrt(grid[:, None] ** 2 + grid[None, :] ** 2)
+    dist_pen = dist_pen - planner.side_bias_per_m * (grid[:, None] + grid[None, :])
     padded = jnp.pad(widest - dist_pen[None], ((0, 0), (1, 1), (1, 1)), constant_values=2 * NEG)
 
     def forward(carry, s):

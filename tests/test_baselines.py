@@ -99,6 +99,19 @@ def test_planner_action_dodges_a_sphere_and_stays_on_a_free_path():
     np.testing.assert_allclose(np.asarray(planner.planner_action(fstate, free.default_params)), 0.0, atol=1e-6)
 
 
+def test_planner_breaks_symmetry_to_the_same_side():
+    """A sphere centred on a straight path: every side is as wide, and the plan goes up and left, the side
+    bias's choice (without it, the grid's order decides; a learner would average the sides)."""
+    env = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [[16.0, 0.0, 0.0]], [3.0]))
+    _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
+    state = state.replace(quad=state.quad.at[0].set(6.0), u_path=jnp.float32(6.0))
+    world = state.world
+    h, v = planner.lateral_frame(qpath.frame(world.path, jnp.float32(11.0))[1])
+    offset, _ = planner.plan_offset(world.path, world.centers, world.radii, world.mask, state.quad[0:3],
+                                    state.u_path, 5.0, 10.0, 1.0, planner.DEFAULT)
+    assert float(offset @ h) > 1.0 and float(offset @ v) > 1.0, offset
+
+
 def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
     """Closed loop through the env's controller and action space: the sphere covers the path."""
     env = qenv.make(_one_sphere_world(), max_sim_steps=6000)
