@@ -6,6 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from flax import linen as nn
 
 from quadjax import lidar as qlidar
 from quadjax import ppo, registry
@@ -111,3 +112,22 @@ def test_a_pointnet_run_directory_loads_as_an_evaluation_policy(tmp_path):
     np.testing.assert_allclose(np.asarray(policy(obs, jax.random.PRNGKey(0))), np.clip(np.asarray(mean), -1, 1),
                                rtol=1e-6, atol=1e-6)
     assert "point_0" in params["params"]["encoder"]
+
+
+class MeanPool(nn.Module):
+    """README's third-party encoder: row means of the scan, then a Dense layer."""
+
+    dense_features: int = 32
+
+    @nn.compact
+    def __call__(self, lidar):
+        return nn.relu(nn.Dense(self.dense_features)(lidar.mean(axis=-1)))
+
+
+def test_a_third_party_encoder_needs_one_module_and_one_registry_line(monkeypatch):
+    monkeypatch.setitem(registry.ENCODERS, "meanpool", "test_pointnet:MeanPool")
+    config = from_dict({"encoder": "meanpool", "encoder_options": {"dense_features": 16}})
+    params = ppo.make_network(config).init(jax.random.PRNGKey(0), example_obs((1,)))["params"]
+    assert params["encoder"]["Dense_0"]["kernel"].shape == (qlidar.NUM_ELEVATION, 16)
+    with pytest.raises(ConfigError, match="allowed: dense_features"):
+        from_dict({"encoder": "meanpool", "encoder_options": {"width": 16}})
