@@ -31,7 +31,6 @@ Scenario = str | dict[str, float]
 
 LR_SCHEDULES = ("constant", "linear")
 OBS_NORM_MODES = ("none", "nav", "all")
-ACTIVATIONS = ("tanh", "relu", "elu", "gelu", "silu")  # keep in sync with quadjax.networks.ACTIVATIONS
 
 #: Fields that may differ between a run and its resumption (they do not change the computation).
 RUN_CONTROL_FIELDS = ("total_steps", "updates_per_chunk", "checkpoint_every", "eval_every", "eval_episodes")
@@ -184,7 +183,9 @@ class TrainConfig:
                  f"allowed: {', '.join(allowed)}")
         for name in ("actor_hidden", "critic_hidden"):
             need(all(w >= 1 for w in getattr(self, name)), name, "every width must be >= 1")
-        need(self.activation in ACTIVATIONS, "activation", f"must be one of {ACTIVATIONS}")
+        from quadjax.networks import ACTIVATIONS  # the one list of activations
+
+        need(self.activation in ACTIVATIONS, "activation", f"must be one of {tuple(ACTIVATIONS)}")
         need(-10.0 <= self.log_std_init <= 5.0, "log_std_init", "must be in [-10, 5]")
         if isinstance(self.scenario, str):
             need(bool(self.scenario), "scenario", "must be a non-empty scenario name")

@@ -52,7 +52,16 @@ def zero_policy(obs: dict[str, jax.Array], key: jax.Array) -> jax.Array:
     return ACTION_SPACE.zeros(obs["nav"].shape[:-1])
 
 
-def _freeze(done: jax.Array, old, new):
+def episode_step_limit(params: EnvParams) -> jax.Array:
+    """Agent steps after which every episode of ``params``'s worlds has ended: the longest time limit (the
+    env's max_sim_steps times the largest scenario time_limit_scale) in agent steps, plus one."""
+    longest = jnp.ceil(params.max_sim_steps * jnp.max(params.scenarios.time_limit_scale)).astype(jnp.int32)
+    return longest // params.sim_substeps + 1
+
+
+def freeze_finished(done: jax.Array, old, new):
+    """``new`` where an episode still runs, ``old`` where it has ended (``done`` over the leading axes)."""
+
     def sel(o, n):
         return jnp.where(done.reshape(done.shape + (1,) * (n.ndim - done.ndim)), o, n)
 
@@ -83,8 +92,7 @@ def make_episode_runner(
     def run(key: jax.Array, params: EnvParams) -> dict[str, jax.Array]:
         limit = max_agent_steps
         if limit is None:
-            longest = jnp.ceil(params.max_sim_steps * jnp.max(params.scenarios.time_limit_scale)).astype(jnp.int32)
-            limit = longest // params.sim_substeps + 1
+            limit = episode_step_limit(params)
         k_reset, k_loop = jax.random.split(key)
         obs, state = shard(reset(jax.random.split(k_reset, batch), params))
         outcomes = shard({k: jnp.zeros((batch,), jnp.float32) for k in OUTCOME_KEYS})
@@ -102,8 +110,8 @@ def make_episode_runner(
             obs_new, state_new, _, term, trunc, info = shard(step(env_keys, state, action, params))
             ended = (term | trunc) & ~done
             outcomes = {k: jnp.where(ended, info[k].astype(jnp.float32), v) for k, v in outcomes.items()}
-            state = _freeze(done, state, state_new)
-            obs = _freeze(done, obs, obs_new)
+            state = freeze_finished(done, state, state_new)
+            obs = freeze_finished(done, obs, obs_new)
             return obs, state, done | term | trunc, outcomes, i + 1, key
 
         _, state, done, outcomes, _, _ = jax.lax.while_loop(cond, body, (obs, state, done, outcomes, 0, k_loop))

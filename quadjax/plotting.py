@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 from quadjax import lidar as qlidar  # noqa: E402
 from quadjax import path as qpath  # noqa: E402
 from quadjax.env import QuadEnv  # noqa: E402
-from quadjax.evaluation import PolicyFn  # noqa: E402
+from quadjax.evaluation import PolicyFn, episode_step_limit  # noqa: E402
 from quadjax.rollout import Trajectory, rollout  # noqa: E402
 
 OUTCOME_COLORS = {"success": "tab:green", "collision": "tab:red", "timeout": "tab:orange"}
@@ -119,9 +119,7 @@ def plot_world_top(traj: Trajectory, episodes: list[int], title: str, ax=None):
 
 
 def _max_steps(env: QuadEnv) -> int:
-    p = env.default_params
-    longest = int(np.ceil(int(p.max_sim_steps) * float(np.max(np.asarray(p.scenarios.time_limit_scale)))))
-    return longest // p.sim_substeps + 1
+    return int(episode_step_limit(env.default_params))
 
 
 def scenario_figures(

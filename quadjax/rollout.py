@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from quadjax.env import EnvParams, QuadEnv
-from quadjax.evaluation import PolicyFn, _freeze, call_policy
+from quadjax.evaluation import PolicyFn, call_policy, freeze_finished
 from quadjax.scenarios import World
 
 
@@ -75,8 +75,8 @@ def _rollout_fn(env: QuadEnv, policy: PolicyFn, n: int, num_steps: int):
             outcome = {k: jnp.where(ended, info[k], v) for k, v in outcome.items()}
             rec = (state_new.quad, action, obs["lidar"], reward, info["path_error"], valid)
             buffers = jax.tree.map(lambda b, r: b.at[i].set(r.astype(b.dtype)), buffers, rec)
-            state = _freeze(done, state, state_new)
-            obs = _freeze(done, obs, obs_new)
+            state = freeze_finished(done, state, state_new)
+            obs = freeze_finished(done, obs, obs_new)
             return obs, state, done | term | trunc, outcome, key, i + 1, buffers
 
         outcome0 = {k: jnp.zeros((n,), bool) for k in ("success", "collision", "timeout")}

@@ -27,6 +27,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from quadjax import ppo
 from quadjax.config import ConfigError
 from quadjax.devices import AXIS, check_divisible, initialize_distributed, make_mesh, put, to_host
+from quadjax.devices import put_replicated as qdev_put_replicated
 
 __all__ = ["AXIS", "ScaledTrainer", "check_divisible", "initialize_distributed", "make_mesh", "put", "to_host"]
 
@@ -57,7 +58,7 @@ class ScaledTrainer:
         return jnp.stack(keys) if self.batched else keys[0]
 
     def put_replicated(self, tree: Any) -> Any:
-        return jax.tree.map(lambda x: put(x, self.replicated), tree)
+        return qdev_put_replicated(tree, self.mesh)
 
     def _init_fn(self) -> Callable:
         init = self.trainer.init
