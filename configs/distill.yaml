@@ -1,9 +1,8 @@
 # quadjax's distilled agent (issue 11): configs/best.yaml's PPO recipe plus a behaviour-cloning term towards
 # the privileged planner (quadjax/planner.py, TEACHER preset) at states the policy itself visits (DAgger
 # labelling inside the PPO program; see quadjax.ppo.distillation_loss). The actor still sees only the LiDAR
-# image and the navigation vector; the planner only supplies labels during training. It trained the policy shipped
-# in session 3, with that session's teacher (+-10 m, 15 m horizon, the 6 nearest spheres); TEACHER is now the full
-# planner (every sphere, +-14 m, 20 m), so rerunning this file does not reproduce that run exactly.
+# image and the navigation vector; the planner only supplies labels during training. It trained the shipped policy
+# (bc_teacher: local, that run's teacher).
 seed: 1
 total_steps: 12_000_000   # agent steps (120 M simulation steps, within 2x the thesis budget)
 scenario: {train: 0.4, train_walls: 0.2, beginner: 0.15, intermediate: 0.1, proficient: 0.05, expert: 0.1}
@@ -33,3 +32,4 @@ bc_coef_final: 0.5        # ... annealed linearly to this over the run (PPO take
 bc_anneal_fraction: 1.0
 bc_labels: 1024           # planner labels per update (of 16,384 samples), 4 envs per rollout step
 bc_label_floor: 0.1       # envs are picked with probability ~ 0.1 + their max LiDAR closeness
+bc_teacher: local         # the teacher of the shipped run (quadjax.planner.TEACHERS)

@@ -77,6 +77,7 @@ class TrainConfig:
     bc_anneal_fraction: float = 1.0  # over this fraction of the updates
     bc_labels: int = 2048  # rollout samples labelled by the teacher per update (random, at visited states)
     bc_label_floor: float = 0.1  # envs are labelled with probability ~ bc_label_floor + max LiDAR closeness
+    bc_teacher: str = "local"  # planner preset of the teacher (quadjax.planner.TEACHERS): "local" or "full"
 
     # --- observation normalisation (not in the thesis; statistics live in the train state/checkpoint) ---
     obs_norm: str = "nav"  # "none", "nav" (navigation values only) or "all" (also the LiDAR image)
@@ -152,6 +153,8 @@ class TrainConfig:
         need(0.0 < self.bc_anneal_fraction <= 1.0, "bc_anneal_fraction", "must be in (0, 1]")
         need(1 <= self.bc_labels <= 1_000_000, "bc_labels", "must be in [1, 1000000]")
         need(0.0 < self.bc_label_floor <= 1000.0, "bc_label_floor", "must be in (0, 1000]")
+        teachers = ("local", "full")  # quadjax.planner.TEACHERS (a test keeps the two in step)
+        need(self.bc_teacher in teachers, "bc_teacher", f"must be one of {teachers}")
         need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")
         need(self.lr_schedule in LR_SCHEDULES, "lr_schedule", f"must be one of {LR_SCHEDULES}")
         need(0.0 < self.adam_eps <= 1.0, "adam_eps", "must be in (0, 1]")

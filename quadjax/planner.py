@@ -219,14 +219,21 @@ def planner_action(state, params, planner: PlannerParams | None = None) -> jax.A
     return jnp.clip(jnp.where(jnp.isfinite(action), action, 0.0), -1.0, 1.0)
 
 
-#: The planner of the upper-bound rows and the training teacher: 20 m horizon, +-14 m (the action square's
-#: corners), every sphere of the world (up to 128 slots). Fewer spheres are cheaper but not safe: on the
+#: The planner of the upper-bound rows: 20 m horizon, +-14 m (the action square's corners), every sphere of the
+#: world (up to 128 slots), ties broken to the left/up. Fewer spheres are cheaper but not safe: on the
 #: dead-end, the 8 or 32 spheres nearest the quadcopter are the cup's rim, never its bottom, and the plan
 #: flies into the cup (0/10 episodes with 8 and with 32 spheres, 10/10 with all 100).
 DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 
-#: The teacher of `quadjax.ppo`'s distillation loss. The same plan: training worlds hold 16 sphere slots.
-TEACHER = DEFAULT
+#: Teachers of `quadjax.ppo`'s distillation loss, by the config's ``bc_teacher``:
+#: "local" -- 15 m horizon, +-10 m, the 6 nearest spheres, no side bias: about a quarter of the default's
+#: cost; the teacher of the shipped policy (97 % on expert in 30 episodes, dead-end 0 %);
+#: "full" -- the evaluation planner `DEFAULT` (dead-end 100 %).
+TEACHERS = {
+    "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
+    "full": DEFAULT,
+}
+TEACHER = TEACHERS["local"]
 
 
 def make_planner_policy(planner: PlannerParams | None = None):

@@ -133,11 +133,17 @@ class Batch(NamedTuple):
     label_mask: jax.Array | None  # 1 where the sample carries a teacher label; None without a teacher
 
 
-def planner_teacher(states: Any, env_params: Any) -> jax.Array:
-    """The default teacher: `quadjax.planner`'s privileged plan for a batch of `quadjax.env.EnvState`."""
-    from quadjax.planner import TEACHER, planner_action
+def planner_teacher(preset: str = "local") -> Callable[[Any, Any], jax.Array]:
+    """The default teacher: `quadjax.planner`'s privileged plan (preset ``bc_teacher`` of
+    `quadjax.planner.TEACHERS`) for a batch of `quadjax.env.EnvState`."""
+    from quadjax.planner import TEACHERS, planner_action
 
-    return jax.vmap(planner_action, in_axes=(0, None, None))(states, env_params, TEACHER)
+    plan = TEACHERS[preset]
+
+    def teacher(states: Any, env_params: Any) -> jax.Array:
+        return jax.vmap(planner_action, in_axes=(0, None, None))(states, env_params, plan)
+
+    return teacher
 
 
 @struct.dataclass
@@ -213,7 +219,7 @@ def make_trainer(
     batch_size, num_minibatches = config.batch_size, config.num_minibatches
     num_updates = config.num_updates
     distill = config.bc_coef > 0.0 or config.bc_coef_final > 0.0
-    teacher = planner_teacher if teacher is None else teacher
+    teacher = planner_teacher(config.bc_teacher) if teacher is None else teacher
     labels_per_step = min(-(-config.bc_labels // num_steps), num_envs)  # ceil(bc_labels / num_steps) envs
 
     if config.lr_schedule == "linear":

@@ -337,3 +337,17 @@ def test_training_library_calls_every_callback(tmp_path):
     assert seen["progress"][-1] == (2, True)
     assert any(line.startswith("run directory:") for line in seen["log"])
     assert (run / ckpt.POLICY_FILE).exists() and (run / training.CURVE_FILE).exists()
+
+
+def test_default_config_is_the_recipe_of_the_shipped_policy():
+    """`python train.py` trains what is shipped: configs/default.yaml equals the shipped run's config (up to the
+    fields that do not change the computation), and its teacher preset exists in the planner."""
+    from quadjax.planner import TEACHERS
+
+    shipped = load_yaml(REPO / "quadjax" / "policies" / "default" / "config.yaml")
+    default = load_yaml(REPO / "configs" / "default.yaml")
+    same = {f: getattr(shipped, f) for f in ("checkpoint_every", "eval_every", "eval_episodes", "updates_per_chunk")}
+    assert default.replace(**same) == shipped
+    assert set(TEACHERS) == {"local", "full"} and default.bc_teacher in TEACHERS
+    with pytest.raises(ConfigError, match="bc_teacher"):
+        from_dict({"bc_teacher": "oracle"})
