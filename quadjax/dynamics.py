@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from quadjax.params import QuadParams
 
 # A state is declared diverged beyond these magnitudes (or when non-finite).
-MAX_PITCH_RAD = jnp.deg2rad(89.0)
+MAX_PITCH_RAD = np.float32(np.deg2rad(89.0))  # a NumPy constant: importing must not start a JAX backend
 MAX_POSITION_M = 1.0e5
 MAX_SPEED_MPS = 1.0e3
 MAX_RATE_RADPS = 1.0e3

@@ -233,3 +233,18 @@ def test_two_process_resume_refuses_a_run_directory_only_one_process_sees(tmp_pa
     assert [p.returncode for p in procs] == [2, 2], "\n----\n".join(x[-3000:] for x in logs)
     for log in logs:
         assert "process(es) [1] do not see the checkpoints" in log and "shares" in log
+
+
+def test_train_py_imports_start_no_jax_backend():
+    """jax.distributed.initialize must run before any backend starts: importing what train.py imports and
+    parsing its arguments must not start one (a module-level jnp constant once did)."""
+    code = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(REPO)!r})
+        from jax._src import xla_bridge
+        import train
+        from quadjax.config import parse_train_args
+        parse_train_args(["--config", {str(SMOKE)!r}, "--encoder", "pointnet"])
+        sys.exit(1 if xla_bridge._backends else 0)
+    """)
+    assert subprocess.run([sys.executable, "-c", code], cwd=REPO).returncode == 0
