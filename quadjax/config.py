@@ -153,8 +153,9 @@ class TrainConfig:
         need(0.0 < self.bc_anneal_fraction <= 1.0, "bc_anneal_fraction", "must be in (0, 1]")
         need(1 <= self.bc_labels <= 1_000_000, "bc_labels", "must be in [1, 1000000]")
         need(0.0 < self.bc_label_floor <= 1000.0, "bc_label_floor", "must be in (0, 1000]")
-        teachers = ("local", "full")  # quadjax.planner.TEACHERS (a test keeps the two in step)
-        need(self.bc_teacher in teachers, "bc_teacher", f"must be one of {teachers}")
+        from quadjax.planner import TEACHERS  # the one list of teacher presets
+
+        need(self.bc_teacher in TEACHERS, "bc_teacher", f"must be one of {tuple(TEACHERS)}")
         need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")
         need(self.lr_schedule in LR_SCHEDULES, "lr_schedule", f"must be one of {LR_SCHEDULES}")
         need(0.0 < self.adam_eps <= 1.0, "adam_eps", "must be in (0, 1]")

@@ -236,13 +236,18 @@ TEACHERS = {
 TEACHER = TEACHERS["local"]
 
 
+def plan_actions(states, params, planner: PlannerParams) -> jax.Array:
+    """`planner_action` for a batch of `quadjax.env.EnvState` (leading axis), e.g. the distillation teacher."""
+    return jax.vmap(planner_action, in_axes=(0, None, None))(states, params, planner)
+
+
 def make_planner_policy(planner: PlannerParams | None = None):
     """A privileged `PolicyFn` for evaluation: ``policy(obs, key, states, params)`` (batched states)."""
     planner = (DEFAULT if planner is None else planner).validate()
 
     def policy(obs, key, states, params):
         del obs, key
-        return jax.vmap(planner_action, in_axes=(0, None, None))(states, params, planner)
+        return plan_actions(states, params, planner)
 
     policy.privileged = True  # type: ignore[attr-defined]
     return policy

@@ -38,15 +38,9 @@ from flax import struct
 from flax.training.train_state import TrainState
 
 from quadjax.config import TrainConfig
-from quadjax.losses import (  # noqa: F401  (re-exported: the names of the PPO program's parts)
-    LossTerms,
-    compute_gae,
-    distillation_loss,
-    distillation_weight,
-    ppo_loss_terms,
-)
+from quadjax.losses import compute_gae, distillation_loss, distillation_weight, ppo_loss_terms
 from quadjax.networks import ActorCritic, example_obs
-from quadjax.normalization import ObsNorm, normalize_obs, obs_norm_init, obs_norm_update  # noqa: F401
+from quadjax.normalization import ObsNorm, normalize_obs, obs_norm_init, obs_norm_update
 from quadjax.spaces import ACTION_SPACE
 
 Obs = dict[str, jax.Array]
@@ -136,14 +130,9 @@ class Batch(NamedTuple):
 def planner_teacher(preset: str = "local") -> Callable[[Any, Any], jax.Array]:
     """The default teacher: `quadjax.planner`'s privileged plan (preset ``bc_teacher`` of
     `quadjax.planner.TEACHERS`) for a batch of `quadjax.env.EnvState`."""
-    from quadjax.planner import TEACHERS, planner_action
+    from quadjax.planner import TEACHERS, plan_actions
 
-    plan = TEACHERS[preset]
-
-    def teacher(states: Any, env_params: Any) -> jax.Array:
-        return jax.vmap(planner_action, in_axes=(0, None, None))(states, env_params, plan)
-
-    return teacher
+    return partial(plan_actions, planner=TEACHERS[preset])
 
 
 @struct.dataclass
