@@ -44,8 +44,18 @@ class CupRange(NamedTuple):
     outer_max_m: float = 12.0  # shell radius capped at this minus the sphere radius (the rim stays in reach)
     tilt_deg: float = 20.0  # axis = the path tangent tilted by up to this
     offset_m: float = 2.0  # the cup's centre displaced by up to this in the normal plane
+    layout: str = "cap"  # "cap": a Fibonacci spiral over the cap; "ring": a closed rim ring plus a bottom sphere
 
 
+CUP_LAYOUTS = ("cap", "ring")
+#: A cup whose rim is a closed ring of 9 spheres (neighbours' surfaces < 2 m apart, so no gap lets the
+#: quadcopter through) plus one bottom sphere that plugs the ring's hole: the lateral blocked radius (rim +
+#: sphere + 1 m) is 11.6-13 m, beyond the action's straight reach (10 m) everywhere, so the only way past is
+#: through a corner of the action square (14.1 m). The training world kind for "everything ahead is closed".
+DEEP_CUP = CupRange(
+    count=10, shell_m=(8.5, 10.0), sphere_m=(2.6, 3.2), half_angle_deg=(70.0, 90.0), jitter_m=(0.0, 0.3),
+    outer_max_m=12.0, tilt_deg=8.0, offset_m=0.5, layout="ring",
+)
 NO_CUP = CupRange(count=0)
 
 
@@ -77,6 +87,7 @@ class ScenarioSpec:
     cup_tilt: jax.Array  # () max tilt of the cup's axis from the path tangent [rad]
     cup_offset_m: jax.Array  # () max displacement of the cup's centre in the normal plane
     cup_outer_max_m: jax.Array  # () shell radius <= this minus the sphere radius
+    cup_ring: jax.Array  # () bool: CupRange.layout == "ring"
 
     @property
     def obstacle_capacity(self) -> int:
@@ -212,6 +223,10 @@ def _check_cup(cup: CupRange) -> None:
         raise ValueError(f"cup outer_max_m = {cup.outer_max_m} must be in (0, 200]")
     if not 0.0 <= cup.offset_m <= 50.0:
         raise ValueError(f"cup offset_m = {cup.offset_m} must be in [0, 50]")
+    if cup.layout not in CUP_LAYOUTS:
+        raise ValueError(f"cup layout = {cup.layout!r} must be one of {', '.join(CUP_LAYOUTS)}")
+    if cup.layout == "ring" and cup.count and cup.count < 4:
+        raise ValueError(f"cup count = {cup.count} must be in [4, {CUP_SLOTS}] for the ring layout")
 
 
 def _spec(
@@ -268,6 +283,7 @@ def _spec(
         cup_tilt=f32(np.deg2rad(cup.tilt_deg)),
         cup_offset_m=f32(cup.offset_m),
         cup_outer_max_m=f32(cup.outer_max_m),
+        cup_ring=jnp.asarray(cup.layout == "ring"),
     )
 
 
@@ -318,6 +334,8 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         )
     if name == "train_cups":  # quadjax's extra training world: a random concave cup of spheres (`_place_cup`)
         return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=CupRange())
+    if name == "train_deep_cups":  # quadjax's extra training world: a cup passable only at the action's corners
+        return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=DEEP_CUP)
     if name == "horizontal":
         c, r = _stack_column(1)
         return fixed_spec([[0, 0, 0], [50, 0.1, 0], [100, 0, 0]], c, r, 5.0, obstacle_capacity, name)
@@ -340,6 +358,7 @@ SCENARIOS = (
     "train_walls",
     "train_large",
     "train_cups",
+    "train_deep_cups",
     "beginner",
     "beginner_off_path",
     "intermediate",
@@ -506,7 +525,11 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     + U(-j, j)^3, on a Fibonacci spiral of the cap (cos phi_i = 1 - (1 - cos theta)(i + 1/2)/N, psi_i = i x
     the golden angle + a random phase): a concave obstacle open toward the quadcopter, whose only way past is
     around the rim, the path itself running into its bottom. A training world only (quadjax's addition):
-    concave traps are where reactive avoidance fails (thesis 4.2.3, the dead-end)."""
+    concave traps are where reactive avoidance fails (thesis 4.2.3, the dead-end).
+
+    The ``ring`` layout (``cup_ring``) puts sphere 0 at the bottom (phi = 0, radius R sin theta - r - 1 but at
+    least r, so it plugs the ring's hole) and the others evenly round the rim (phi = theta, psi_i = 2 pi (i - 1)
+    / (N - 1) + a random phase): a closed rim, as the thesis's dead-end has."""
     ks = jax.random.split(key, 8)
     lo, hi = spec.cup_ranges[0::2], spec.cup_ranges[1::2]
     shell, sphere, theta, jit = lo + (hi - lo) * jax.random.uniform(ks[0], (4,))
@@ -522,16 +545,22 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     centre = base + off[0] * nrm + off[1] * bin_
     n = spec.cup_count
     i = jnp.arange(CUP_SLOTS, dtype=jnp.float32)
+    phase = jax.random.uniform(ks[4], (), maxval=2.0 * jnp.pi)
     cos_phi = 1.0 - (1.0 - jnp.cos(theta)) * (i + 0.5) / jnp.maximum(n, 1).astype(jnp.float32)
+    psi = i * GOLDEN_ANGLE + phase
+    ring = spec.cup_ring
+    cos_phi = jnp.where(ring, jnp.where(i == 0, 1.0, jnp.cos(theta)), cos_phi)
+    psi = jnp.where(ring, (i - 1.0) * 2.0 * jnp.pi / jnp.maximum(n - 1, 1).astype(jnp.float32) + phase, psi)
     sin_phi = jnp.sqrt(jnp.clip(1.0 - cos_phi * cos_phi, 0.0, 1.0))
-    psi = i * GOLDEN_ANGLE + jax.random.uniform(ks[4], (), maxval=2.0 * jnp.pi)
-    ring = jnp.cos(psi)[:, None] * e1 + jnp.sin(psi)[:, None] * e2
-    cup_c = centre + shell * (cos_phi[:, None] * axis + sin_phi[:, None] * ring)
+    bottom = jnp.maximum(shell * jnp.sin(theta) - sphere - 1.0, sphere)
+    sphere_r = jnp.where(ring & (i == 0), bottom, sphere)
+    radial = jnp.cos(psi)[:, None] * e1 + jnp.sin(psi)[:, None] * e2
+    cup_c = centre + shell * (cos_phi[:, None] * axis + sin_phi[:, None] * radial)
     cup_c = cup_c + jit * jax.random.uniform(ks[5], (CUP_SLOTS, 3), minval=-1.0, maxval=1.0)
     in_cup = jnp.arange(CUP_SLOTS) < n
     k = min(CUP_SLOTS, centers.shape[0])
     centers = centers.at[:k].set(jnp.where(in_cup[:k, None], cup_c[:k], centers[:k]))
-    radii = radii.at[:k].set(jnp.where(in_cup[:k], sphere, radii[:k]))
+    radii = radii.at[:k].set(jnp.where(in_cup[:k], sphere_r[:k], radii[:k]))
     mask = mask.at[:k].set(in_cup[:k] | mask[:k])
     return centers, radii, mask
 
