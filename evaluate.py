@@ -81,8 +81,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--policy",
         default=None,
-        help="RUN_DIR, checkpoint file, 'zero'/'controller' (the controller alone), 'reactive' (LiDAR heuristic) "
-        "or 'planner' (privileged upper bound); default: the policy shipped in the package",
+        help="RUN_DIR, checkpoint file, 'zero'/'controller' (the controller alone), 'reactive' (LiDAR heuristic), "
+        "'planner' (privileged upper bound) or 'planner-visible' (the planner around only the spheres the scan "
+        "hits); default: the policy shipped in the package",
     )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--novel-worlds", type=int, default=100,

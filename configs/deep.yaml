@@ -1,7 +1,10 @@
-# Issue 11, session 5: configs/cups.yaml (PPO + distillation from the full planner, 512 labels per update,
-# 9 M agent steps) with `train_deep_cups` in the mixture: cups whose rim is a closed ring of spheres, passable
-# only through a corner of the action square (quadjax.scenarios.DEEP_CUP) -- the skill the dead-end needs and
-# no other training world asks for (RESULTS.md, issue 11, session 4).
+# Issue 11, session 5: configs/cups.yaml (PPO + distillation, 512 labels per update, 9 M agent steps) with
+# two changes:
+# - `train_deep_cups` in the mixture: cups whose rim is a closed ring of spheres, passable only through a corner
+#   of the action square (quadjax.scenarios.DEEP_CUP) -- the skill the dead-end needs and no other training
+#   world asks for (RESULTS.md, issue 11, session 4);
+# - bc_teacher: visible -- the full planner around only the spheres the current LiDAR scan hits
+#   (quadjax.planner.VISIBLE), so that the labels are a function of what the student observes.
 seed: 1
 total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
 scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}
@@ -31,4 +34,4 @@ bc_coef_final: 0.5        # ... annealed linearly to this over the run (PPO take
 bc_anneal_fraction: 1.0
 bc_labels: 512            # planner labels per update (of 16,384 samples), 2 envs per rollout step
 bc_label_floor: 0.1       # envs are picked with probability ~ 0.1 + their max LiDAR closeness
-bc_teacher: full          # the evaluation planner as the teacher
+bc_teacher: visible       # the full planner, around the spheres the scan hits

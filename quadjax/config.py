@@ -77,7 +77,7 @@ class TrainConfig:
     bc_anneal_fraction: float = 1.0  # over this fraction of the updates
     bc_labels: int = 2048  # rollout samples labelled by the teacher per update (random, at visited states)
     bc_label_floor: float = 0.1  # envs are labelled with probability ~ bc_label_floor + max LiDAR closeness
-    bc_teacher: str = "local"  # planner preset of the teacher (quadjax.planner.TEACHERS): "local" or "full"
+    bc_teacher: str = "local"  # planner preset of the teacher (quadjax.planner.TEACHERS): "local", "full" or "visible"
 
     # --- observation normalisation (not in the thesis; statistics live in the train state/checkpoint) ---
     obs_norm: str = "nav"  # "none", "nav" (navigation values only) or "all" (also the LiDAR image)

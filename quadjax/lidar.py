@@ -36,14 +36,14 @@ def ray_directions_body() -> np.ndarray:
     return np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1).astype(np.float32)
 
 
-def ray_distances(
+def ray_sphere_distances(
     position: jax.Array,
     euler: jax.Array,
     centers: jax.Array,
     radii: jax.Array,
     mask: jax.Array,
 ) -> jax.Array:
-    """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit.
+    """Distance along each ray to each sphere's surface, (225, K); ``inf`` where the ray misses it.
 
     Rays start at the quadcopter's centre; a ray starting inside a sphere measures 0.
     """
@@ -57,8 +57,34 @@ def ray_distances(
     t_near = b - sq
     inside = c2[None, :] <= 0.0
     hit = (disc >= 0.0) & (t_near >= 0.0) & mask[None, :]
-    t = jnp.where(inside & mask[None, :], 0.0, jnp.where(hit, t_near, jnp.inf))
+    return jnp.where(inside & mask[None, :], 0.0, jnp.where(hit, t_near, jnp.inf))
+
+
+def ray_distances(
+    position: jax.Array,
+    euler: jax.Array,
+    centers: jax.Array,
+    radii: jax.Array,
+    mask: jax.Array,
+) -> jax.Array:
+    """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit."""
+    t = ray_sphere_distances(position, euler, centers, radii, mask)
     return jnp.min(t, axis=-1, initial=jnp.inf).reshape(NUM_ELEVATION, NUM_AZIMUTH)
+
+
+def visible_spheres(
+    position: jax.Array,
+    euler: jax.Array,
+    centers: jax.Array,
+    radii: jax.Array,
+    mask: jax.Array,
+    range_m: float = RANGE_M,
+) -> jax.Array:
+    """(K,) bool: the spheres that are the first hit of at least one ray within ``range_m`` -- what this scan
+    shows of the world (a sphere between two rays, behind another sphere or out of range is not seen)."""
+    t = ray_sphere_distances(position, euler, centers, radii, mask)
+    first = jnp.min(t, axis=-1, keepdims=True, initial=jnp.inf)
+    return jnp.any((t <= first) & (t <= range_m), axis=0) & mask
 
 
 def closeness(distance: jax.Array, range_m: float = RANGE_M) -> jax.Array:

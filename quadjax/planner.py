@@ -37,6 +37,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from quadjax import lidar as qlidar
 from quadjax import path as qpath
 from quadjax.params import check_range
 
@@ -55,6 +56,9 @@ class PlannerParams:
     clearance_cap_m: float = 3.0  # clearance beyond this (surface + safety radius) is not worth more
     tie_break_per_m: float = 0.02  # preference for cells near the path among equally wide corridors
     side_bias_per_m: float = 0.005  # among those, for cells to the left (+h) and above (+v): a consistent teacher
+    # Plan around only the spheres the current LiDAR scan hits (`quadjax.lidar.visible_spheres`): a teacher
+    # whose labels are a function of what the student observes (no spheres between rays or behind others).
+    visible_only: bool = struct.field(pytree_node=False, default=False)
 
     @property
     def num_cells(self) -> int:
@@ -208,8 +212,13 @@ def planner_action(state, params, planner: PlannerParams | None = None) -> jax.A
     """The planner's action a in [-1, 1]^2 for one `quadjax.env.EnvState` (eq 3.27 inverted at the plan)."""
     planner = DEFAULT if planner is None else planner
     world = state.world
+    mask = world.mask
+    if planner.visible_only:
+        mask = qlidar.visible_spheres(
+            state.quad[0:3], state.quad[3:6], world.centers, world.radii, mask, params.lidar_range_m
+        )
     offset, _ = plan_offset(
-        world.path, world.centers, world.radii, world.mask, state.quad[0:3], state.u_path,
+        world.path, world.centers, world.radii, mask, state.quad[0:3], state.u_path,
         params.lookahead_m, params.action_scale_m, params.safety_radius_m, planner,
     )
     u_look = jnp.minimum(state.u_path + params.lookahead_m, world.path.length)
@@ -228,10 +237,13 @@ DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 #: Teachers of `quadjax.ppo`'s distillation loss, by the config's ``bc_teacher``:
 #: "local" -- 15 m horizon, +-10 m, the 6 nearest spheres, no side bias: about a quarter of the default's
 #: cost; the teacher of the shipped policy (97 % on expert in 30 episodes, dead-end 0 %);
-#: "full" -- the evaluation planner `DEFAULT` (dead-end 100 %).
+#: "full" -- the evaluation planner `DEFAULT` (dead-end 100 %);
+#: "visible" -- `DEFAULT` around only the spheres the current scan hits (`PlannerParams.visible_only`).
+VISIBLE = PlannerParams(horizon_m=20.0, max_spheres=128, visible_only=True)
 TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
     "full": DEFAULT,
+    "visible": VISIBLE,
 }
 TEACHER = TEACHERS["local"]
 

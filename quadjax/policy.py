@@ -28,7 +28,7 @@ THESIS_RESULTS: dict[str, dict[str, float | None]] = {
 
 
 #: ``--policy`` names that are not files: the baselines and the privileged upper bound.
-NAMED_POLICIES = ("zero", "controller", "reactive", "planner")
+NAMED_POLICIES = ("zero", "controller", "reactive", "planner", "planner-visible")
 
 
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
@@ -44,6 +44,10 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
         from quadjax.planner import make_planner_policy
 
         return "planner (privileged, knows the spheres)", make_planner_policy()
+    if spec == "planner-visible":
+        from quadjax.planner import VISIBLE, make_planner_policy
+
+        return "planner (privileged, only the spheres the scan hits)", make_planner_policy(VISIBLE)
     path = DEFAULT_POLICY if spec is None else Path(spec)
     if not path.exists():
         if spec is None:

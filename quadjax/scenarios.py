@@ -49,9 +49,10 @@ class CupRange(NamedTuple):
 
 CUP_LAYOUTS = ("cap", "ring")
 #: A cup whose rim is a closed ring of 9 spheres (neighbours' surfaces < 2 m apart, so no gap lets the
-#: quadcopter through) plus one bottom sphere that plugs the ring's hole: the lateral blocked radius (rim +
-#: sphere + 1 m) is 11.6-13 m, beyond the action's straight reach (10 m) everywhere, so the only way past is
-#: through a corner of the action square (14.1 m). The training world kind for "everything ahead is closed".
+#: quadcopter through) plus one bottom sphere that plugs the ring's hole: every line parallel to the cup's
+#: axis up to 10.5-11.3 m from it collides (test_scenarios), beyond the action's straight reach (10 m), while
+#: lines 13.6 m out are clear, so the only way past is through a corner of the action square (14.1 m).
+#: The training world kind for "everything ahead is closed".
 DEEP_CUP = CupRange(
     count=10, shell_m=(8.5, 10.0), sphere_m=(2.6, 3.2), half_angle_deg=(70.0, 90.0), jitter_m=(0.0, 0.3),
     outer_max_m=12.0, tilt_deg=8.0, offset_m=0.5, layout="ring",
@@ -527,9 +528,10 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     around the rim, the path itself running into its bottom. A training world only (quadjax's addition):
     concave traps are where reactive avoidance fails (thesis 4.2.3, the dead-end).
 
-    The ``ring`` layout (``cup_ring``) puts sphere 0 at the bottom (phi = 0, radius R sin theta - r - 1 but at
-    least r, so it plugs the ring's hole) and the others evenly round the rim (phi = theta, psi_i = 2 pi (i - 1)
-    / (N - 1) + a random phase): a closed rim, as the thesis's dead-end has."""
+    The ``ring`` layout (``cup_ring``) puts sphere 0 at the bottom (phi = 0, radius R sin theta - 1 but at
+    least r: with the 1 m safety radius it plugs the ring's hole out to the rim circle) and the others evenly
+    round the rim (phi = theta, psi_i = 2 pi (i - 1) / (N - 1) + a random phase): a closed rim, as the
+    thesis's dead-end has."""
     ks = jax.random.split(key, 8)
     lo, hi = spec.cup_ranges[0::2], spec.cup_ranges[1::2]
     shell, sphere, theta, jit = lo + (hi - lo) * jax.random.uniform(ks[0], (4,))
@@ -552,7 +554,7 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     cos_phi = jnp.where(ring, jnp.where(i == 0, 1.0, jnp.cos(theta)), cos_phi)
     psi = jnp.where(ring, (i - 1.0) * 2.0 * jnp.pi / jnp.maximum(n - 1, 1).astype(jnp.float32) + phase, psi)
     sin_phi = jnp.sqrt(jnp.clip(1.0 - cos_phi * cos_phi, 0.0, 1.0))
-    bottom = jnp.maximum(shell * jnp.sin(theta) - sphere - 1.0, sphere)
+    bottom = jnp.maximum(shell * jnp.sin(theta) - 1.0, sphere)
     sphere_r = jnp.where(ring & (i == 0), bottom, sphere)
     radial = jnp.cos(psi)[:, None] * e1 + jnp.sin(psi)[:, None] * e2
     cup_c = centre + shell * (cos_phi[:, None] * axis + sin_phi[:, None] * radial)

@@ -212,3 +212,30 @@ def test_forest_and_slalom_geometry():
         pts = _path_points(wp)
         for ck, rk in zip(c, r, strict=True):  # every sphere covers the path (by 1.5 m at least, minus polyline error)
             assert np.min(np.linalg.norm(pts - ck, axis=1)) < rk - 1.0
+
+
+def test_visible_planner_plans_around_only_what_the_scan_hits():
+    """A sphere hidden behind a larger one is not in the visible planner's world: its action equals the full
+    planner's on the world without it. The same sphere moved into view, on the side the plan takes, does
+    change the visible plan (so the equality is not vacuous)."""
+    wp = [[0.0, 0.0, 0.0], [30.0, 0.0, 0.0], [60.0, 0.0, 0.0]]
+    front = ([13.0, 0.0, 0.0], 4.0)
+    worlds = {
+        "hidden": [front, ([21.0, 2.0, 2.0], 2.5)],
+        "in_view": [front, ([9.0, 4.0, 4.0], 2.5)],
+        "alone": [front],
+    }
+    params, states = None, {}
+    for name, spheres in worlds.items():
+        env = qenv.make(qscen.fixed_spec(wp, [c for c, _ in spheres], [r for _, r in spheres], start_noise_m=0.0))
+        params = env.default_params
+        states[name] = env.reset(jax.random.PRNGKey(0), params)[1]  # at the path's start
+    s = states["hidden"]
+    seen = qlidar.visible_spheres(s.quad[0:3], s.quad[3:6], s.world.centers, s.world.radii, s.world.mask,
+                                  params.lidar_range_m)
+    np.testing.assert_array_equal(np.asarray(seen[:2]), [True, False])
+    act = {name: np.asarray(planner.planner_action(st, params, planner.VISIBLE)) for name, st in states.items()}
+    reference = np.asarray(planner.planner_action(states["alone"], params, planner.DEFAULT))
+    np.testing.assert_allclose(act["hidden"], reference, atol=1e-6)
+    np.testing.assert_allclose(act["alone"], reference, atol=1e-6)
+    assert np.max(np.abs(act["in_view"] - reference)) > 0.05, (act, reference)

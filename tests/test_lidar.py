@@ -313,3 +313,56 @@ def test_vmap_over_quadcopters_matches_loop():
     for i in range(6):
         single = scan_jit(positions[i], eulers[i], centers, radii, mask)
         np.testing.assert_allclose(np.asarray(batched[i]), np.asarray(single), atol=1e-6)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Visible spheres (the scan's view of the world; the planner's "visible" teacher)
+# --------------------------------------------------------------------------------------------------------
+visible_jit = jax.jit(lidar.visible_spheres)
+
+
+def np_visible(position, euler, centers, radii, mask) -> np.ndarray:
+    """Index of each ray's first hit within range (analytic, float64), as a set of seen spheres."""
+    rays = np_world_rays(euler).reshape(-1, 3)
+    t = np.full((len(rays), len(radii)), np.inf)
+    for k, (c, r, m) in enumerate(zip(centers, radii, mask, strict=True)):
+        if not m:
+            continue
+        oc = np.asarray(c, np.float64) - position
+        b = rays @ oc
+        disc = b * b - (oc @ oc - r * r)
+        with np.errstate(invalid="ignore"):
+            near = b - np.sqrt(disc)
+        t[:, k] = np.where((disc >= 0) & (near >= 0), near, np.inf)
+    first = np.argmin(t, axis=1)
+    hit = np.min(t, axis=1) <= RANGE_M
+    seen = np.zeros(len(radii), bool)
+    seen[first[hit]] = True
+    return seen
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_visible_spheres_are_the_first_hits_within_range(seed):
+    """Random worlds with occluded, out-of-range, between-the-rays and masked spheres against NumPy."""
+    rng = np.random.default_rng(100 + seed)
+    position = np.float32(rng.uniform(-2, 2, 3)).astype(np.float64)
+    euler = np.float32([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-np.pi, np.pi)]).astype(np.float64)
+    # A big sphere ahead, a small one straight behind it (occluded), one out of range, one masked.
+    ahead = np_world_rays(euler)[7, 7]
+    centers = np.float32([position + 10 * ahead, position + 20 * ahead, position + 40 * ahead,
+                          position - 8 * ahead]).astype(np.float64)
+    radii = np.float32([4.0, 1.0, 5.0, 3.0]).astype(np.float64)
+    mask = np.array([True, True, True, False])
+    got = np.asarray(visible_jit(*(jnp.asarray(x, jnp.float32) for x in (position, euler, centers, radii)),
+                                 jnp.asarray(mask), RANGE_M))
+    expected = np_visible(position, euler, centers, radii, mask)
+    np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(got, [True, False, False, False])
+    # A small sphere between four rays, 15 m out: in range, but no ray hits it.
+    between = np_world_rays(euler)[7:9, 7:9].reshape(-1, 3).mean(0)
+    between /= np.linalg.norm(between)
+    c2 = np.float32([position + 15 * between, position + 40 * ahead, position + 40 * ahead, position + 40 * ahead])
+    r2 = np.float32([0.5, 1.0, 1.0, 1.0])
+    got2 = np.asarray(visible_jit(jnp.asarray(position, jnp.float32), jnp.asarray(euler, jnp.float32),
+                                  jnp.asarray(c2), jnp.asarray(r2), jnp.asarray([True, False, False, False]), RANGE_M))
+    assert not got2[0]

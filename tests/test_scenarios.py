@@ -428,6 +428,44 @@ def test_train_cups_block_the_path_but_leave_the_rim_within_reach():
     assert blocked >= 0.8 * NUM_WORLDS, f"only {blocked}/{NUM_WORLDS} cups block the path"
 
 
+def _line_clearance(c, r, centroid, axis, e1, e2, angles, rho):
+    """Per angle, min over spheres of (distance from the line centroid + rho e(angle) + t axis to the centre
+    - r - 1 m): negative where a quadcopter flying that line collides."""
+    offs = rho * (np.cos(angles)[:, None] * e1 + np.sin(angles)[:, None] * e2)  # (A, 3)
+    rel = c[None] - (centroid + offs)[:, None]  # (A, K, 3)
+    dist = np.linalg.norm(rel - (rel @ axis)[..., None] * axis, axis=-1)
+    return (dist - r[None] - 1.0).min(axis=1)
+
+
+def test_deep_cups_close_every_straight_line_within_reach_but_not_the_corners():
+    """train_deep_cups (ring layout): a drone flying parallel to the cup's axis collides (comes within r + 1 m
+    of a sphere) on every line up to 10.3 m from the axis -- beyond the action's straight reach of 10 m -- and
+    is clear on every line 13.6 m out (outer edge 12 m + jitter + 1 m), inside the action square's corner."""
+    w = worlds(qscen.named_spec("train_deep_cups"), seed=5)
+    cup = qscen.DEEP_CUP
+    angles = np.linspace(0.0, 2.0 * np.pi, 90, endpoint=False)
+    for k in range(16):
+        c = np.asarray(w.centers, np.float64)[k, : cup.count]
+        r = np.asarray(w.radii, np.float64)[k, : cup.count]
+        assert np.asarray(w.mask)[k, : cup.count].all()
+        assert cup.sphere_m[0] - 1e-5 <= r[1] <= cup.sphere_m[1] + 1e-5
+        np.testing.assert_allclose(r[1:], r[1])  # the ring's spheres share a radius
+        assert r[0] >= r[1] - 1e-5  # the bottom plug is at least as large
+        # Neighbouring ring spheres (consecutive slots, wrapping) leave surface gaps under 2 m.
+        ring = c[1:]
+        gaps = np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=-1) - 2.0 * r[1]
+        assert np.all(gaps < 2.0), gaps
+        centroid = ring.mean(0)
+        axis = (c[0] - centroid) / np.linalg.norm(c[0] - centroid)
+        e1 = np.cross(axis, [0.0, 0.0, 1.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(axis, e1)
+
+        for rho in np.arange(0.0, 10.31, 0.5):
+            assert np.all(_line_clearance(c, r, centroid, axis, e1, e2, angles, rho) < 0.0), (k, rho)
+        assert np.all(_line_clearance(c, r, centroid, axis, e1, e2, angles, 13.6) > 0.0), k
+
+
 @pytest.mark.parametrize("cup, message", [
     (qscen.CupRange(count=qscen.CUP_SLOTS + 1), "cup count"),
     (qscen.CupRange(shell_m=(9.0, 5.0)), "cup shell_m"),
@@ -435,6 +473,8 @@ def test_train_cups_block_the_path_but_leave_the_rim_within_reach():
     (qscen.CupRange(half_angle_deg=(10.0, 190.0)), "cup half_angle_deg"),
     (qscen.CupRange(tilt_deg=120.0), "cup tilt_deg"),
     (qscen.CupRange(outer_max_m=0.0), "cup outer_max_m"),
+    (qscen.CupRange(layout="spiral"), "cup layout"),
+    (qscen.CupRange(layout="ring", count=3), "cup count"),
 ])
 def test_bad_cup_ranges_name_the_field(cup, message):
     with pytest.raises(ValueError, match=message):
