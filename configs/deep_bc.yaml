@@ -1,6 +1,6 @@
 # Issue 11, session 5: configs/deep_full.yaml with the distillation weight held at 2.0 (no annealing to 0.5):
 # the deep_full student (and every earlier one) underfits the teacher's large actions -- it never commands the
-# action square's corner that deep cups and the dead-end need (0/16 deep-cup worlds) -- and PPO's surrogate,
+# action square's corner that deep cups and the dead-end need (2/16 deep-cup worlds, deepvis 0/16) -- and PPO's surrogate,
 # which takes over as the weight anneals, is the suspect.
 seed: 1
 total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
