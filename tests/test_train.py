@@ -348,6 +348,6 @@ def test_default_config_is_the_recipe_of_the_shipped_policy():
     default = load_yaml(REPO / "configs" / "default.yaml")
     same = {f: getattr(shipped, f) for f in ("checkpoint_every", "eval_every", "eval_episodes", "updates_per_chunk")}
     assert default.replace(**same) == shipped
-    assert set(TEACHERS) == {"local", "full"} and default.bc_teacher in TEACHERS
+    assert set(TEACHERS) == {"local", "full", "visible"} and default.bc_teacher in TEACHERS
     with pytest.raises(ConfigError, match="bc_teacher"):
         from_dict({"bc_teacher": "oracle"})
