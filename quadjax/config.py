@@ -390,6 +390,7 @@ class TrainArgs:
     coordinator: str | None = None  # jax.distributed coordinator HOST:PORT
     num_processes: int | None = None
     process_id: int | None = None
+    logger: str = "jsonl"  # quadjax.tensorboard.LOGGERS: metrics.jsonl only, or TensorBoard event files too
 
 
 def parse_train_args(argv: Sequence[str] | None = None) -> TrainArgs:
@@ -412,10 +413,12 @@ def parse_train_args(argv: Sequence[str] | None = None) -> TrainArgs:
                        help="jax.distributed coordinator (process 0's address) for a multi-host run")
     scale.add_argument("--num-processes", type=int, default=None, metavar="P", help="processes in all")
     scale.add_argument("--process-id", type=int, default=None, metavar="I", help="this process, 0..P-1")
+    parser.add_argument("--logger", choices=("jsonl", "tensorboard"), default="jsonl",
+                        help="tensorboard: also write TensorBoard event files of every metric (quadjax[tensorboard])")
     add_config_arguments(parser)
     args = parser.parse_args(argv)
     scaling = dict(num_seeds=args.num_seeds, devices=args.devices, coordinator=args.coordinator,
-                   num_processes=args.num_processes, process_id=args.process_id)
+                   num_processes=args.num_processes, process_id=args.process_id, logger=args.logger)
     overrides = overrides_from_args(args)
     try:
         if args.resume is not None:
