@@ -77,6 +77,8 @@ class TrainConfig:
     bc_anneal_fraction: float = 1.0  # over this fraction of the updates
     bc_labels: int = 2048  # rollout samples labelled by the teacher per update (random, at visited states)
     bc_label_floor: float = 0.1  # envs are labelled with probability ~ bc_label_floor + max LiDAR closeness
+    bc_buffer: int = 0  # DAgger's aggregated dataset: labelled samples kept from earlier updates (0: only this update's)
+    bc_buffer_batch: int = 256  # samples of that buffer added to every minibatch's distillation term
     bc_teacher: str = "local"  # planner preset of the teacher (quadjax.planner.TEACHERS): "local", "full" or "visible"
 
     # --- observation normalisation (not in the thesis; statistics live in the train state/checkpoint) ---
@@ -153,6 +155,12 @@ class TrainConfig:
         need(0.0 < self.bc_anneal_fraction <= 1.0, "bc_anneal_fraction", "must be in (0, 1]")
         need(1 <= self.bc_labels <= 1_000_000, "bc_labels", "must be in [1, 1000000]")
         need(0.0 < self.bc_label_floor <= 1000.0, "bc_label_floor", "must be in (0, 1000]")
+        if self.num_steps >= 1 and self.num_envs >= 1:
+            per_update = min(-(-self.bc_labels // self.num_steps), self.num_envs) * self.num_steps
+            need(self.bc_buffer == 0 or per_update <= self.bc_buffer <= 10_000_000, "bc_buffer",
+                 f"must be 0 (off) or in [{per_update}, 10000000]: at least the labels of one update "
+                 f"(ceil(bc_labels / num_steps) * num_steps)")
+        need(1 <= self.bc_buffer_batch <= 1_000_000, "bc_buffer_batch", "must be in [1, 1000000]")
         from quadjax.planner import TEACHERS  # the one list of teacher presets
 
         need(self.bc_teacher in TEACHERS, "bc_teacher", f"must be one of {tuple(TEACHERS)}")

@@ -111,6 +111,12 @@ def distillation_loss(mean: jax.Array, label: jax.Array, mask: jax.Array) -> jax
     return jnp.sum(mask * err) / jnp.maximum(jnp.sum(mask), 1.0)
 
 
+def distillation_sums(mean: jax.Array, label: jax.Array, mask: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """``(sum of mask * |mu(o) - a_teacher|^2, sum of mask)``: `distillation_loss` before the division, so that
+    labels from several sources (this update's rollout, the aggregated buffer) are averaged together."""
+    return jnp.sum(mask * jnp.sum(jnp.square(mean - label), axis=-1)), jnp.sum(mask)
+
+
 def distillation_weight(config: TrainConfig, update: jax.Array) -> jax.Array:
     """bc_coef annealed linearly to bc_coef_final over the first bc_anneal_fraction of the updates."""
     span = jnp.maximum(config.bc_anneal_fraction * config.num_updates, 1.0)

@@ -38,7 +38,7 @@ from flax import struct
 from flax.training.train_state import TrainState
 
 from quadjax.config import TrainConfig
-from quadjax.losses import compute_gae, distillation_loss, distillation_weight, ppo_loss_terms
+from quadjax.losses import compute_gae, distillation_sums, distillation_weight, ppo_loss_terms
 from quadjax.networks import ActorCritic, example_obs
 from quadjax.normalization import ObsNorm, normalize_obs, obs_norm_init, obs_norm_update
 from quadjax.spaces import ACTION_SPACE
@@ -136,6 +136,18 @@ def planner_teacher(preset: str = "local") -> Callable[[Any, Any], jax.Array]:
 
 
 @struct.dataclass
+class LabelBuffer:
+    """DAgger's aggregated dataset (Ross et al. 2011), bounded: a ring of the last ``size`` teacher-labelled
+    samples of earlier rollouts. Teacher labels depend on the state only, not on the policy that visited it,
+    so they stay valid after the policy has moved on. Observations are stored raw and normalised with the
+    current statistics when used."""
+
+    obs: Obs  # raw observations (size, ...)
+    label: jax.Array  # teacher actions (size, action_dim)
+    count: jax.Array  # int32: samples written so far (the ring is full once count >= size)
+
+
+@struct.dataclass
 class RunnerState:
     """Everything training needs to continue: the checkpoint is exactly this."""
 
@@ -145,6 +157,7 @@ class RunnerState:
     obs_norm: ObsNorm
     key: jax.Array  # raw uint32 PRNG key
     update: jax.Array  # int32, PPO updates done
+    bc_buffer: LabelBuffer | None = None  # only with ``config.bc_buffer`` > 0
 
 
 class Trainer(NamedTuple):
@@ -210,6 +223,7 @@ def make_trainer(
     distill = config.bc_coef > 0.0 or config.bc_coef_final > 0.0
     teacher = planner_teacher(config.bc_teacher) if teacher is None else teacher
     labels_per_step = min(-(-config.bc_labels // num_steps), num_envs)  # ceil(bc_labels / num_steps) envs
+    use_buffer = distill and config.bc_buffer > 0
 
     if config.lr_schedule == "linear":
         schedule = optax.linear_schedule(
@@ -236,7 +250,15 @@ def make_trainer(
         train_state = TrainState.create(apply_fn=network.apply, params=params, tx=tx)
         obs, env_state = batch_reset(jax.random.split(k_env, num_envs), env_params)
         obs_norm = obs_norm_update(obs_norm_init({k: v.shape[1:] for k, v in obs.items()}), obs)
-        return RunnerState(train_state, env_state, obs, obs_norm, key, jnp.zeros((), jnp.int32))
+        buffer = None
+        if use_buffer:
+            size = config.bc_buffer
+            buffer = LabelBuffer(
+                obs={k: jnp.zeros((size, *v.shape[1:]), v.dtype) for k, v in obs.items()},
+                label=jnp.zeros((size, network.action_dim), jnp.float32),
+                count=jnp.zeros((), jnp.int32),
+            )
+        return RunnerState(train_state, env_state, obs, obs_norm, key, jnp.zeros((), jnp.int32), buffer)
 
     # -----------------------------------------------------------------------------------------------------
     def update(runner: RunnerState, env_params: Any) -> tuple[RunnerState, Metrics]:
@@ -257,6 +279,7 @@ def make_trainer(
                 taught = teacher(jax.tree.map(lambda x: x[pick], env_state), env_params)
                 label = jnp.zeros((num_envs, taught.shape[-1]), jnp.float32).at[pick].set(taught)
                 label_mask = jnp.zeros((num_envs,), jnp.float32).at[pick].set(1.0)
+                fresh = (jax.tree.map(lambda x: x[pick], obs), taught) if use_buffer else None  # raw, for the buffer
             k_action, k_env = jax.random.split(step_key)
             policy_obs = norm(obs_norm, obs)
             mean, log_std, value = network.apply(train_state.params, policy_obs)
@@ -278,7 +301,7 @@ def make_trainer(
                 policy_obs, action, log_prob, value, reward * config.reward_scale, terminated, done, final_value
             )
             stats = episode_sums(info, done, reward)
-            return (env_state, obs, obs_norm), (transition, stats, (label, label_mask) if distill else None)
+            return (env_state, obs, obs_norm), (transition, stats, (label, label_mask, fresh) if distill else None)
 
         (env_state, obs, obs_norm), (traj, stats, taught) = jax.lax.scan(
             env_step, (runner.env_state, runner.obs, runner.obs_norm), jax.random.split(k_rollout, num_steps)
@@ -295,7 +318,7 @@ def make_trainer(
         bc_weight = distillation_weight(config, runner.update) if distill else None
 
         # 3. epochs of minibatch updates -----------------------------------------------------------------
-        def loss_fn(params, mb: Batch):
+        def loss_fn(params, mb: Batch, replay):
             mean, log_std, value = network.apply(params, mb.obs)
             pi = distribution(mean, log_std)
             terms = ppo_loss_terms(
@@ -306,24 +329,46 @@ def make_trainer(
             )
             if not distill:
                 return terms.total, (terms, None)
-            bc = distillation_loss(mean, mb.label, mb.label_mask)
+            total, count = distillation_sums(mean, mb.label, mb.label_mask)
+            if replay is not None:  # samples of the aggregated buffer (DAgger), averaged with this update's
+                replay_obs, replay_label, replay_valid = replay
+                replay_mean, _, _ = network.apply(params, replay_obs)
+                more_total, more_count = distillation_sums(replay_mean, replay_label, replay_valid)
+                total, count = total + more_total, count + more_count
+            bc = total / jnp.maximum(count, 1.0)
             return terms.total + bc_weight * bc, (terms, bc)
 
-        def minibatch_step(train_state: TrainState, mb: Batch):
-            grads, (terms, bc) = jax.grad(loss_fn, has_aux=True)(train_state.params, mb)
+        def replay_batch(key: jax.Array):
+            """``bc_buffer_batch`` samples drawn uniformly from the filled part of the buffer (weight 0 while
+            it is empty), normalised with the current statistics."""
+            buffer = runner.bc_buffer
+            filled = jnp.minimum(buffer.count, config.bc_buffer)
+            idx = jax.random.randint(key, (config.bc_buffer_batch,), 0, jnp.maximum(filled, 1))
+            valid = jnp.broadcast_to((filled > 0).astype(jnp.float32), (config.bc_buffer_batch,))
+            return norm(obs_norm, jax.tree.map(lambda x: x[idx], buffer.obs)), buffer.label[idx], valid
+
+        def minibatch_step(train_state: TrainState, xs):
+            mb, replay_key = xs
+            replay = replay_batch(replay_key) if use_buffer else None
+            grads, (terms, bc) = jax.grad(loss_fn, has_aux=True)(train_state.params, mb, replay)
             grad_norm = optax.tree.norm(grads)
             return train_state.apply_gradients(grads=grads), (terms, grad_norm, bc)
 
-        labels, label_mask = taught if distill else (None, None)  # None leaves: nothing to shuffle without a teacher
+        labels, label_mask, fresh = taught if distill else (None, None, None)  # None: nothing to shuffle
         flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets, labels, label_mask)
         flat = jax.tree.map(lambda x: x.reshape((batch_size, *x.shape[2:])), flat)
 
         def epoch(train_state: TrainState, epoch_key):
+            if use_buffer:
+                epoch_key, k_replay = jax.random.split(epoch_key)
+                replay_keys = jax.random.split(k_replay, num_minibatches)
+            else:  # exactly the key use of a run without the buffer
+                replay_keys = None
             order = jax.random.permutation(epoch_key, batch_size)
             shuffled = jax.tree.map(
                 lambda x: jnp.take(x, order, axis=0).reshape((num_minibatches, -1, *x.shape[1:])), flat
             )
-            return jax.lax.scan(minibatch_step, train_state, shuffled)
+            return jax.lax.scan(minibatch_step, train_state, (shuffled, replay_keys))
 
         learning_rate = schedule(train_state.step)
         train_state, (terms, grad_norm, bc_loss) = jax.lax.scan(
@@ -345,7 +390,17 @@ def make_trainer(
             action_std=jnp.mean(jnp.exp(train_state.params["params"]["log_std"])),
             update=runner.update + 1,
         )
-        runner = RunnerState(train_state, env_state, obs, obs_norm, key, runner.update + 1)
+        buffer = runner.bc_buffer
+        if use_buffer:  # this update's labelled samples join the ring (after the epochs: they were in the batch)
+            new_obs, new_labels = jax.tree.map(lambda x: x.reshape((-1, *x.shape[2:])), fresh)
+            slots = (buffer.count + jnp.arange(new_labels.shape[0])) % config.bc_buffer
+            buffer = LabelBuffer(
+                obs=jax.tree.map(lambda b, x: b.at[slots].set(x), buffer.obs, new_obs),
+                label=buffer.label.at[slots].set(new_labels),
+                count=buffer.count + new_labels.shape[0],
+            )
+            metrics.update(bc_buffer_fill=jnp.minimum(buffer.count, config.bc_buffer).astype(jnp.float32))
+        runner = RunnerState(train_state, env_state, obs, obs_norm, key, runner.update + 1, buffer)
         return runner, metrics
 
     # -----------------------------------------------------------------------------------------------------

@@ -82,6 +82,7 @@ class ScaledTrainer:
             obs_norm=rep(shapes.obs_norm),
             key=self.replicated,
             update=self.replicated,
+            bc_buffer=rep(shapes.bc_buffer),
         )
 
     def init(self) -> ppo.RunnerState:

@@ -10,7 +10,7 @@ import pytest
 from flax import struct
 
 from quadjax import losses, normalization, ppo
-from quadjax.config import TrainConfig
+from quadjax.config import ConfigError, TrainConfig
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -360,3 +360,36 @@ def test_distillation_teaches_a_mapping_the_reward_does_not():
     action = ppo.make_policy_apply(config)(runner.train_state.params, runner.obs_norm, obs)
     assert float(jnp.mean(jnp.abs(action + targets))) < 0.15
     np.testing.assert_allclose(np.asarray(metrics["bc_weight"]), 5.0)
+
+
+def test_aggregated_label_buffer_keeps_earlier_labels_paired_with_their_observations():
+    """``bc_buffer`` (DAgger's aggregated dataset): after U updates the ring holds the last ``bc_buffer``
+    labelled samples of the rollouts, each label the teacher's action for *its own* raw observation (here
+    -target, which the observation carries in nav[:2]), the oldest overwritten first; distillation still
+    learns the mapping; a run without the buffer is unchanged (no extra key use)."""
+    base = dict(**TINY, total_steps=8 * 16 * 40, learning_rate=3e-3, ent_coef=0.0, bc_coef=5.0, bc_coef_final=5.0,
+                bc_labels=16)
+    config = TrainConfig(**base, bc_buffer=48, bc_buffer_batch=32)  # 16 labels per update: 3 updates fit
+
+    def teacher(states, params):
+        return -states.target
+
+    trainer = ppo.make_trainer(config, env=ConstantRewardEnv(episode_length=8), teacher=teacher)
+    runner, metrics = jax.jit(trainer.train)(ppo.seed_key(0))
+    buffer = runner.bc_buffer
+    assert int(buffer.count) == 40 * 16
+    np.testing.assert_allclose(np.asarray(buffer.label), -np.asarray(buffer.obs["nav"][:, :2]), atol=1e-6)
+    assert len(np.unique(np.asarray(buffer.label), axis=0)) > 20  # many episodes (targets), not one sample repeated
+    np.testing.assert_array_equal(np.asarray(metrics["bc_buffer_fill"])[:4], [16, 32, 48, 48])
+    bc = np.asarray(metrics["loss_bc"])
+    assert np.all(np.isfinite(bc)) and bc[-5:].mean() < 0.2 * bc[:3].mean(), bc
+    # the ring's slots: update u wrote slots (16 u .. 16 u + 15) mod 48; the last update (u = 39) wrote 0..15
+    one_more, _ = jax.jit(trainer.update)(runner, trainer.env_params)
+    changed = np.any(np.asarray(one_more.bc_buffer.label) != np.asarray(buffer.label), axis=-1)
+    assert not changed[:16].any() and changed[16:32].all() and not changed[32:].any()
+    # without the buffer: bit-identical to the same config before the buffer existed (the regression test
+    # checks the shipped numbers; here the runner simply has no buffer)
+    plain = ppo.make_trainer(TrainConfig(**base), env=ConstantRewardEnv(episode_length=8), teacher=teacher)
+    assert jax.eval_shape(plain.init, ppo.seed_key(0)).bc_buffer is None
+    with pytest.raises(ConfigError, match="bc_buffer"):
+        TrainConfig(**base, bc_buffer=8).validate()
