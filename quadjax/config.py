@@ -77,7 +77,7 @@ class TrainConfig:
     bc_anneal_fraction: float = 1.0  # over this fraction of the updates
     bc_labels: int = 2048  # rollout samples labelled by the teacher per update (random, at visited states)
     bc_label_floor: float = 0.1  # envs are labelled with probability ~ bc_label_floor + max LiDAR closeness
-    bc_buffer: int = 0  # DAgger's aggregated dataset: labelled samples kept from earlier updates (0: only this update's)
+    bc_buffer: int = 0  # DAgger's aggregated dataset: labelled samples kept from earlier updates (0: off)
     bc_buffer_batch: int = 256  # samples of that buffer added to every minibatch's distillation term
     bc_teacher: str = "local"  # planner preset of the teacher (quadjax.planner.TEACHERS): "local", "full" or "visible"
 

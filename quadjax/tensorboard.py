@@ -47,6 +47,7 @@ class TensorBoardLogger:
 
     def on_metrics(self, seed: int, row: dict) -> None:
         from tensorboardX import SummaryWriter
+        from tensorboardX.proto.summary_pb2 import Summary
 
         step = int(row[STEP_KEY])
         writer = self._writers.get(seed)
@@ -55,11 +56,14 @@ class TensorBoardLogger:
                 str(self.logdir(seed, "seed" in row)), purge_step=step, flush_secs=30,
                 filename_suffix=f".{time.time_ns()}",  # unique and ordered even within one second
             )
-        for key, value in row.items():
-            if key in NOT_SCALARS or isinstance(value, bool) or not isinstance(value, int | float):
-                continue
-            if math.isfinite(value):
-                writer.add_scalar(key, value, global_step=step)
+        values = [
+            Summary.Value(tag=key, simple_value=float(value))
+            for key, value in row.items()
+            if key not in NOT_SCALARS and not isinstance(value, bool) and isinstance(value, int | float)
+            and math.isfinite(value)
+        ]
+        # one event per row (not one per scalar, as add_scalar writes): the writer's queue is the cost
+        writer._get_file_writer().add_summary(Summary(value=values), global_step=step)
 
     def close(self) -> None:
         for writer in self._writers.values():
