@@ -95,7 +95,7 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         arrays[f"{key}_std"] = np.sqrt(np.asarray(loaded.obs_norm.var[key], np.float32) + np.float32(1e-8))
     env_params = make_env(config).default_params
     meta = {
-        "source": str(path),
+        "source": str(source),  # as given on the command line ("default": the shipped policy)
         "conv_layers": conv_layers,
         "kernel_size": config.conv_kernel,
         "stride": config.conv_stride,
