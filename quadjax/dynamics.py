@@ -73,11 +73,13 @@ def clip_thrust(thrust: jax.Array, quad: QuadParams) -> jax.Array:
     return jnp.clip(thrust, quad.thrust_min_n, quad.thrust_max_n)
 
 
-def derivative(state: jax.Array, thrust: jax.Array, quad: QuadParams) -> jax.Array:
+def derivative(state: jax.Array, thrust: jax.Array, quad: QuadParams, wind: jax.Array | None = None) -> jax.Array:
     """Time derivative of the 12-state (eq 2.8 kinematics, eq 2.10 kinetics).
 
     eta_dot = J(eta) nu (eq 2.8-2.9); M nu_dot = B u - C(nu) - d(nu) - g(eta) (eq 2.10-2.15), with the
-    rotational drag d_p p|p| of ERRATA. Thrust is clipped per rotor before it is applied.
+    rotational drag d_p p|p| of ERRATA. Thrust is clipped per rotor before it is applied. With ``wind`` (the
+    air's velocity, world frame; `quadjax.perturb`) the linear drag acts on the velocity relative to the air,
+    D (nu - R^T w); ``None`` is still air (the thesis).
     """
     euler = state[3:6]
     vel = state[6:9]
@@ -98,7 +100,8 @@ def derivative(state: jax.Array, thrust: jax.Array, quad: QuadParams) -> jax.Arr
     grav = jnp.stack(
         [-m * g * jnp.sin(theta), m * g * jnp.cos(theta) * jnp.sin(phi), m * g * jnp.cos(theta) * jnp.cos(phi)]
     )
-    lin_drag = jnp.stack([du * vel[0], dv * vel[1], dw * vel[2]])
+    air = vel if wind is None else vel - rotation_matrix(euler).T @ wind  # body-frame velocity through the air
+    lin_drag = jnp.stack([du * air[0], dv * air[1], dw * air[2]])
     thrust_body = jnp.stack([0.0 * force[0], 0.0 * force[0], force[0]])
     vel_dot = (thrust_body - grav - lin_drag) / m
 
@@ -115,12 +118,14 @@ def wrap_angle(angle: jax.Array) -> jax.Array:
     return jnp.mod(angle + jnp.pi, 2.0 * jnp.pi) - jnp.pi
 
 
-def rk4_step(state: jax.Array, thrust: jax.Array, quad: QuadParams, dt: float | jax.Array) -> jax.Array:
-    """One classical 4th-order Runge-Kutta step with zero-order-hold thrust; Euler angles wrapped (ERRATA)."""
-    k1 = derivative(state, thrust, quad)
-    k2 = derivative(state + 0.5 * dt * k1, thrust, quad)
-    k3 = derivative(state + 0.5 * dt * k2, thrust, quad)
-    k4 = derivative(state + dt * k3, thrust, quad)
+def rk4_step(state: jax.Array, thrust: jax.Array, quad: QuadParams, dt: float | jax.Array,
+             wind: jax.Array | None = None) -> jax.Array:
+    """One classical 4th-order Runge-Kutta step with zero-order-hold thrust (and wind); Euler angles wrapped
+    (ERRATA)."""
+    k1 = derivative(state, thrust, quad, wind)
+    k2 = derivative(state + 0.5 * dt * k1, thrust, quad, wind)
+    k3 = derivative(state + 0.5 * dt * k2, thrust, quad, wind)
+    k4 = derivative(state + dt * k3, thrust, quad, wind)
     new = state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return new.at[3:6].set(wrap_angle(new[3:6]))
 
@@ -138,7 +143,7 @@ def is_diverged(state: jax.Array) -> jax.Array:
 
 
 def safe_step(
-    state: jax.Array, thrust: jax.Array, quad: QuadParams, dt: float | jax.Array
+    state: jax.Array, thrust: jax.Array, quad: QuadParams, dt: float | jax.Array, wind: jax.Array | None = None
 ) -> tuple[jax.Array, jax.Array]:
     """RK4 step that never emits NaN: returns ``(new_state, diverged)``.
 
@@ -147,7 +152,7 @@ def safe_step(
     """
     bad_thrust = ~jnp.all(jnp.isfinite(thrust))
     thrust = jnp.where(jnp.isfinite(thrust), thrust, 0.0)
-    new = rk4_step(state, thrust, quad, dt)
+    new = rk4_step(state, thrust, quad, dt, wind)
     diverged = is_diverged(new) | is_diverged(state) | bad_thrust
     safe_prev = jnp.where(jnp.isfinite(state), state, 0.0)
     return jnp.where(diverged, safe_prev, new), diverged

@@ -34,6 +34,7 @@ from flax import struct
 from quadjax import action as qaction
 from quadjax import lidar as qlidar
 from quadjax import path as qpath
+from quadjax import perturb as qperturb
 from quadjax import reward as qreward
 from quadjax import scenarios as qscen
 from quadjax import spaces as qspaces
@@ -87,9 +88,13 @@ class EnvParams:
     heading_along_path: bool = True  # yaw reference: original path's azimuth (False: alternative path's)
     max_offset_feedforward_mps2: float = 1.0  # cap on the alternative path's extra curvature feedforward
     sim_substeps: int = struct.field(pytree_node=False, default=10)
+    # Domain randomisation (`quadjax.perturb`): None compiles none of it (the thesis's perfect world).
+    perturb: qperturb.Perturbations | None = None
 
     def validate(self) -> EnvParams:
         o = "EnvParams"
+        if self.perturb is not None:
+            self.perturb.validate()
         self.quad.validate()
         self.gains.validate()
         self.reward.validate()
@@ -122,6 +127,7 @@ class EnvState:
     episode_return: jax.Array
     path_error_sum: jax.Array  # sum over simulation steps of the distance to the original path
     scenario_index: jax.Array  # which mixture component this episode came from
+    perturb: qperturb.PerturbState | None = None  # this episode's perturbations (with ``params.perturb``)
 
 
 def _where_tree(cond: jax.Array, a, b):
@@ -176,10 +182,15 @@ class QuadEnv:
         nav = jnp.where(jnp.isfinite(nav), nav, 0.0)
         return {"lidar": state.lidar.astype(jnp.float32), "nav": nav}
 
-    def _scan(self, quad: jax.Array, world: qscen.World, params: EnvParams) -> jax.Array:
-        return qlidar.scan(
-            quad[0:3], quad[3:6], world.centers, world.radii, world.mask, params.lidar_range_m
-        )
+    def _scan(self, quad: jax.Array, world: qscen.World, params: EnvParams,
+              perturbed: qperturb.PerturbState | None = None, key: jax.Array | None = None) -> jax.Array:
+        if perturbed is None:
+            return qlidar.scan(
+                quad[0:3], quad[3:6], world.centers, world.radii, world.mask, params.lidar_range_m
+            )
+        d = qlidar.ray_distances(quad[0:3], quad[3:6], world.centers, world.radii, world.mask)
+        d = qperturb.corrupt_distances(key, d, perturbed, params.lidar_range_m)
+        return qlidar.closeness(d, params.lidar_range_m)
 
     def reset_env(self, key: jax.Array, params: EnvParams) -> tuple[Obs, EnvState]:
         """New episode: draw a scenario of the mixture, its world and the start state."""
@@ -200,6 +211,9 @@ class QuadEnv:
         quad = jnp.zeros(12, jnp.float32).at[0:3].set(pos).at[5].set(qpath.azimuth(d1))
         p_closest = qpath.evaluate(path, u0)[0]
         zero = jnp.zeros((), jnp.float32)
+        perturbed = None
+        if params.perturb is not None:  # keys folded from ``key``: the worlds stay those of the perfect env
+            perturbed = qperturb.sample(jax.random.fold_in(key, 1), params.perturb, params.quad, world.centers)
         state = EnvState(
             world=world,
             quad=quad,
@@ -207,12 +221,13 @@ class QuadEnv:
             offset=qaction.zero_offset(),
             u_path=u0,
             u_follow=u0,
-            lidar=self._scan(quad, world, params),
+            lidar=self._scan(quad, world, params, perturbed, jax.random.fold_in(key, 2)),
             sim_step=jnp.zeros((), jnp.int32),
             agent_step=jnp.zeros((), jnp.int32),
             episode_return=zero,
             path_error_sum=zero,
             scenario_index=index.astype(jnp.int32),
+            perturb=perturbed,
         )
         return self.observe(state, params), state
 
@@ -220,7 +235,8 @@ class QuadEnv:
         self, key: jax.Array, state: EnvState, action: jax.Array, params: EnvParams
     ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, StepInfo]:
         """One agent step without auto-reset (see module docstring)."""
-        del key  # the dynamics are deterministic
+        # the dynamics are deterministic; ``key`` drives only the perturbations (gusts, LiDAR noise)
+        perturbed, pert = state.perturb, params.perturb
         world = state.world
         path = world.path
         end_point = path.waypoints[path.num_waypoints - 1]
@@ -234,20 +250,30 @@ class QuadEnv:
         def alt(s):
             return qaction.evaluate_alternative(path, offset, s)
 
-        def substep(carry, _):
-            quad, memory, u_path, u_follow, sim_step, alive, acc = carry
+        true_quad = params.quad if perturbed is None else perturbed.quad  # the controller keeps params.quad
+        dt = params.quad.dt_s
+
+        def substep(carry, sub_key):
+            quad, memory, u_path, u_follow, sim_step, alive, acc, gust = carry
+            wind, centers = None, world.centers
+            if perturbed is not None:
+                wind = perturbed.wind + gust
+                gusted = qperturb.gust_step(sub_key, gust, perturbed.gust_mps, dt, pert.gust_tau_s)
+                gust = jnp.where(alive, gusted, gust)
+                centers = qperturb.centers_at(perturbed, (sim_step + 1).astype(jnp.float32) * dt,
+                                              pert.sphere_sway_period_s)
             u_follow = jnp.where(alive, qpath.closest_u_local(alt, quad[0:3], u_follow, 0.0, path.length), u_follow)
             pa, da1, ff, heading = qaction.controller_reference(
                 path, offset, u_follow, params.max_offset_feedforward_mps2
             )
             psi_des = jnp.where(params.heading_along_path, heading, qpath.azimuth(da1))
             thrust, memory_new = control(quad, pa, da1, ff, memory, params.gains, params.quad, psi_des)
-            quad_new, diverged = safe_step(quad, thrust, params.quad, params.quad.dt_s)
+            quad_new, diverged = safe_step(quad, thrust, true_quad, dt, wind)
             pos = quad_new[0:3]
             u_path_new = qpath.closest_u(path, pos, u_path)
             dist = jnp.linalg.norm(qpath.evaluate(path, u_path_new)[0] - pos)
             clearance = jnp.min(
-                jnp.where(world.mask, jnp.linalg.norm(world.centers - pos, axis=-1) - world.radii, jnp.inf)
+                jnp.where(world.mask, jnp.linalg.norm(centers - pos, axis=-1) - world.radii, jnp.inf)
             )
             collided = clearance <= params.safety_radius_m
             success = (jnp.linalg.norm(pos - end_point) < params.success_radius_m) | (
@@ -268,7 +294,7 @@ class QuadEnv:
             }
             sim_step = sim_step + alive.astype(jnp.int32)
             alive = alive & ~(crashed | success) & (sim_step < time_limit)
-            return (quad, memory, u_path, u_follow, sim_step, alive, acc), None
+            return (quad, memory, u_path, u_follow, sim_step, alive, acc, gust), None
 
         false = jnp.zeros((), bool)
         acc0 = {
@@ -279,10 +305,19 @@ class QuadEnv:
             "diverged": false,
             "success": false,
         }
-        carry0 = (state.quad, state.memory, state.u_path, state.u_follow, state.sim_step, jnp.ones((), bool), acc0)
-        (quad, memory, u_path, u_follow, sim_step, _, acc), _ = jax.lax.scan(
-            substep, carry0, None, length=params.sim_substeps
+        gust0 = None if perturbed is None else perturbed.gust
+        carry0 = (state.quad, state.memory, state.u_path, state.u_follow, state.sim_step, jnp.ones((), bool), acc0,
+                  gust0)
+        sub_keys = None if perturbed is None else jax.random.split(jax.random.fold_in(key, 1), params.sim_substeps)
+        (quad, memory, u_path, u_follow, sim_step, _, acc, gust), _ = jax.lax.scan(
+            substep, carry0, sub_keys, length=params.sim_substeps
         )
+        scan_key = None
+        if perturbed is not None:  # the spheres where they are now; the gust where it got to
+            world = world.replace(centers=qperturb.centers_at(perturbed, sim_step.astype(jnp.float32) * dt,
+                                                              pert.sphere_sway_period_s))
+            perturbed = perturbed.replace(gust=gust)
+            scan_key = jax.random.fold_in(key, 2)
         reward = acc["reward"] / params.sim_substeps  # ERRATA: each step's reward / 10, summed
         episode_return = state.episode_return + reward
         below_min = episode_return < params.reward.r_min
@@ -295,12 +330,13 @@ class QuadEnv:
             offset=offset,
             u_path=u_path,
             u_follow=u_follow,
-            lidar=self._scan(quad, world, params),
+            lidar=self._scan(quad, world, params, perturbed, scan_key),
             sim_step=sim_step,
             agent_step=state.agent_step + 1,
             episode_return=episode_return,
             path_error_sum=state.path_error_sum + acc["error"],
             scenario_index=state.scenario_index,
+            perturb=perturbed,
         )
         obs = self.observe(new_state, params)
         info = StepInfo(
@@ -369,10 +405,10 @@ class QuadEnv:
 _SCALAR_FIELDS = {
     f.name
     for f in dataclasses.fields(EnvParams)
-    if f.name not in ("scenarios", "scenario_weights", "quad", "gains", "reward")
+    if f.name not in ("scenarios", "scenario_weights", "quad", "gains", "reward", "perturb")
 }
 _NESTED = {"quad": QuadParams, "gains": ControllerGains, "reward": qreward.RewardParams}
-_SPECIAL = {"max_obstacles", "start_noise_m"}
+_SPECIAL = {"max_obstacles", "start_noise_m", "perturb"}
 
 
 ScenarioArg = str | qscen.ScenarioSpec | Mapping[str, float] | Sequence[str] | Sequence[qscen.ScenarioSpec]
@@ -428,7 +464,8 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
 
     Overrides: any scalar field of `EnvParams` (e.g. ``lookahead_m=3``), ``quad={...}``, ``gains={...}``,
     ``reward={...}`` (fields of the nested dataclasses), ``max_obstacles`` (obstacle capacity, static) and
-    ``start_noise_m`` (replaces every scenario's start noise). Unknown names raise `ValueError`.
+    ``start_noise_m`` (replaces every scenario's start noise) and ``perturb={...}`` (`quadjax.perturb`
+    ranges, e.g. ``perturb={"lidar_noise_m": (0, 0.5), "wind_mps": 3}``). Unknown names raise `ValueError`.
     """
     unknown = set(overrides) - _SCALAR_FIELDS - set(_NESTED) - _SPECIAL
     if unknown:
@@ -443,6 +480,7 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
         for s in specs:
             if s.obstacle_capacity != capacity:
                 raise ValueError(f"max_obstacles = {capacity} does not match the scenario's capacity")
+    perturb = qperturb.from_dict(overrides.pop("perturb", None))
     noise = overrides.pop("start_noise_m", None)
     if noise is not None:
         check_range("EnvParams", "start_noise_m", noise, 0.0, 1000.0)
@@ -468,6 +506,7 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
         scenario_weights=jnp.asarray(w / w.sum(), jnp.float32),
         **nested,
         **overrides,
+        perturb=perturb,
     )
     return params.validate()
 
