@@ -3,6 +3,7 @@
     python evaluate.py --suite controller            # Table 4.1: the path-following controller alone
     python evaluate.py --suite unseen                # Table 4.3 with the policy shipped in the package
     python evaluate.py --suite all --policy runs/X --episodes 100 --json results.json --plots figs/
+    python evaluate.py --suite robustness --json r.json --plots figs/   # success vs perturbation level
 
 Every row's episodes run batched (vmap) in one compiled program, split over the local devices (``--devices``)
 and, under ``jax.distributed`` (``--coordinator``), over every process's devices, as train.py splits its
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import jax
 
-from quadjax import novel
+from quadjax import novel, robustness
 from quadjax import scenarios as qscen
 from quadjax.evaluation import make_episode_runner, summarize, zero_policy
 from quadjax.policy import THESIS_RESULTS, load_policy_fn
@@ -33,6 +34,9 @@ SUITES = {
 SUITES["all"] = SUITES["standard"] + SUITES["unseen"]
 SUITES["full"] = SUITES["all"] + SUITES["novel"]
 SUITES["custom"] = ()  # only the worlds given with --scenario-file
+# success against the level of each perturbation (quadjax.robustness), on the intermediate and expert worlds
+ROBUSTNESS_ROWS = {name: (kind, level, world) for name, kind, level, world in robustness.rows()}
+SUITES["robustness"] = tuple(ROBUSTNESS_ROWS)
 CONTROLLER_ROW_NAMES = {"beginner": "beginner-on-path", "beginner_off_path": "beginner-off-path"}
 
 
@@ -163,6 +167,9 @@ def main(argv: list[str] | None = None) -> int:
             continue
         if row_name in novel.FAMILIES:  # a seeded family of generated worlds; the evaluation seed picks them
             env = qenv.make(novel.family_specs(row_name, args.seed + i, args.novel_worlds))
+        elif row_name in ROBUSTNESS_ROWS:  # a world with one perturbation at one level (same program for all)
+            kind, level, world = ROBUSTNESS_ROWS[row_name]
+            env = qenv.make(world, perturb=robustness.row_perturbation(kind, level))
         else:
             env = qenv.make(scenario)
         cap = env.default_params.scenarios.obstacle_capacity
@@ -179,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
             f"    success {row['success_rate']:.0%}  collision {row['collision_rate']:.0%}  "
             f"progression {row['progression']:.0%}  APE {row['ape_m']:.3f} m  ({row['wall_s']} s)"
         )
-        if args.plots and writer:
+        if args.plots and writer and args.suite != "robustness":
             from quadjax.plotting import scenario_figures
 
             scenario_figures(env, policy, Path(args.plots), row_name, seed=args.seed + i)
@@ -194,7 +201,12 @@ def main(argv: list[str] | None = None) -> int:
         out = {"policy": policy_name, "suite": args.suite, "seed": args.seed, "devices": where, "rows": rows}
         Path(args.json_file).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json_file).write_text(json.dumps(out, indent=2))
-    if args.plots and not controller:
+    if args.plots and args.suite == "robustness":
+        Path(args.plots).mkdir(parents=True, exist_ok=True)
+        figure = Path(args.plots) / "robustness.png"
+        robustness.plot({policy_name: rows}, figure, title=f"robustness: {policy_name}")
+        print(f"figure: {figure} (several policies in one: python scripts/plot_robustness.py A.json B.json ...)")
+    elif args.plots and not controller:
         from quadjax.plotting import flight_animation
 
         name, scenario = worlds[-1]

@@ -199,3 +199,43 @@ def test_bad_perturbation_ranges_are_one_line_errors(ranges, word):
     with pytest.raises(ValueError, match=word) as err:
         qenv.make_params("intermediate", perturb=ranges)
     assert "\n" not in str(err.value)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# the robustness suite (evaluate.py --suite robustness)
+# ---------------------------------------------------------------------------------------------------------
+def test_robustness_suite_rows_levels_and_figure(tmp_path):
+    from quadjax import robustness
+
+    rows = robustness.rows()
+    assert len(rows) == len(robustness.WORLDS) * (1 + sum(len(v) - 1 for v in robustness.LEVELS.values()))
+    assert all(len(v) >= 4 and v[0] == 0.0 for v in robustness.LEVELS.values())  # off to severe
+    assert robustness.row_perturbation("off", 0.0) == perturb.Perturbations()
+    mismatch = robustness.perturbation("mismatch", 0.2)
+    assert mismatch.mass_scale == (0.8, 1.2) and mismatch.thrust_scale == (0.8, 1.2)
+    assert robustness.perturbation("wind", 2.0).gust_mps == (1.0, 1.0)
+    with pytest.raises(ValueError, match="unknown robustness kind"):
+        robustness.perturbation("rain", 1.0)
+    fake = [{"scenario": name, "success_rate": 1.0 - level / 4} for name, _, level, _ in rows]
+    robustness.plot({"a": fake, "b": [{**r, "success_rate": 0.5} for r in fake]}, tmp_path / "r.png")
+    assert (tmp_path / "r.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_evaluate_robustness_suite_end_to_end(tmp_path, capsys):
+    import json
+    import sys
+
+    from conftest import REPO_ROOT
+
+    sys.path.insert(0, str(REPO_ROOT))
+    import evaluate
+
+    out = tmp_path / "r.json"
+    rc = evaluate.main(["--suite", "robustness", "--policy", "zero", "--episodes", "2", "--only", "intermediate/off",
+                        "--only", "intermediate/moving=2", "--json", str(out), "--plots", str(tmp_path)])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    assert data["suite"] == "robustness" and [r["scenario"] for r in data["rows"]] == [
+        "intermediate/off", "intermediate/moving=2"]
+    assert data["rows"][0]["collision_rate"] == 1.0  # the controller alone flies into the sphere on the path
+    assert (tmp_path / "robustness.png").exists()

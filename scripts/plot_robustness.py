@@ -1,0 +1,33 @@
+"""Overlay several policies' robustness curves (issue 13): success against each perturbation's level.
+
+    python evaluate.py --suite robustness --policy runs/X --json rx.json        # one file per policy
+    python scripts/plot_robustness.py shipped.json controller.json rx.json --out docs/figures/robustness.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from quadjax.robustness import plot
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("files", nargs="+", help="evaluate.py --suite robustness --json files")
+    p.add_argument("--out", default="docs/figures/robustness.png")
+    a = p.parse_args()
+    results = {}
+    for f in a.files:
+        data = json.loads(Path(f).read_text())
+        if data.get("suite") != "robustness":
+            raise SystemExit(f"{f}: not a --suite robustness result")
+        results[data["policy"]] = data["rows"]
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    plot(results, a.out)
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
