@@ -239,3 +239,19 @@ def test_evaluate_robustness_suite_end_to_end(tmp_path, capsys):
         "intermediate/off", "intermediate/moving=2"]
     assert data["rows"][0]["collision_rate"] == 1.0  # the controller alone flies into the sphere on the path
     assert (tmp_path / "robustness.png").exists()
+
+
+def test_example_sweep_vmaps_over_levels():
+    """examples/robustness_sweep.py (one compiled, vmapped evaluation over sphere speeds): at speed 0 the
+    controller alone always meets the sphere on the path, at 4 m/s it does not always."""
+    import importlib.util
+
+    from conftest import REPO_ROOT
+
+    spec = importlib.util.spec_from_file_location("robustness_sweep", REPO_ROOT / "examples" / "robustness_sweep.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    swept = example.sweep("sphere_speed_mps", [0.0, 4.0], scenario=WORLD, policy="zero", episodes=6,
+                          max_agent_steps=120)
+    assert swept["collision"].shape == (2,)
+    assert float(swept["collision"][0]) == 1.0 and float(swept["collision"][1]) < 1.0
