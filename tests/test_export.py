@@ -71,7 +71,8 @@ def recorded_obs():
 
 def _jax_actions(source, obs):
     loaded = ckpt.load_policy(source)
-    return np.asarray(ppo.make_policy_apply(loaded.config)(loaded.params, loaded.obs_norm, obs))
+    apply = jax.jit(ppo.make_policy_apply(loaded.config))  # one compiled call, not op by op
+    return np.asarray(apply(loaded.params, loaded.obs_norm, obs))
 
 
 def _numpy_module(directory):
