@@ -1,16 +1,16 @@
 # What `python train.py` runs with no arguments: the recipe of the policy shipped in quadjax/policies/default
-# (issue 11; identical to configs/distill.yaml). configs/best.yaml's PPO recipe (reward x10 collision penalty,
-# gamma 0.995, separate encoders, training mixture; see RESULTS.md) plus distillation from the privileged
-# planner (quadjax/planner.py, bc_teacher: local = 6 nearest spheres, +-10 m, 15 m horizon): a behaviour-cloning
-# term |mu(o) - a_planner|^2 on states the policy itself visits (DAgger labelling inside the compiled PPO
-# program), weight 2.0 annealed to 0.5. The actor sees only the LiDAR image and the navigation vector.
-# Measured on the development machine (2 cores, shared with evaluations the whole time): 12 M agent steps
-# (120 M simulation steps, 1.85x the thesis's 65 M) in 38 m 50 s of training at 5,145 agent steps/s.
-# configs/cups.yaml trains in 28 minutes but generalises worse (RESULTS.md); the thesis's own configuration
-# stays in configs/thesis.yaml.
+# (issue 11, session 6; identical to configs/dagger.yaml). configs/best.yaml's PPO recipe (reward x10 collision
+# penalty, gamma 0.995, separate encoders) plus distillation from the privileged planner (quadjax/planner.py,
+# bc_teacher: full) on states the policy itself visits (DAgger labelling inside the compiled PPO program),
+# weight 2.0 annealed to 0.5, with DAgger's aggregated dataset: the labelled samples of the last 64 updates
+# stay in a ring in the runner state and join every minibatch's distillation term (bc_buffer). The training
+# mixture adds cup worlds (train_cups, train_deep_cups) to the random and wall worlds. The actor sees only the
+# LiDAR image and the navigation vector. 9 M agent steps (90 M simulation steps, 1.4x the thesis's 65 M):
+# 31 min 11 s on the 2-core development machine while tests shared it, about 27 min alone (RESULTS.md).
+# The previous shipped recipe is configs/distill.yaml; the thesis's own configuration is configs/thesis.yaml.
 seed: 1
-total_steps: 12_000_000   # agent steps (120 M simulation steps, within 2x the thesis budget)
-scenario: {train: 0.4, train_walls: 0.2, beginner: 0.15, intermediate: 0.1, proficient: 0.05, expert: 0.1}
+total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
+scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
   reward: {r_collision: -10000}
 num_envs: 64
@@ -35,6 +35,8 @@ eval_episodes: 16
 bc_coef: 2.0              # distillation weight at the start ...
 bc_coef_final: 0.5        # ... annealed linearly to this over the run (PPO takes over, the teacher stays an anchor)
 bc_anneal_fraction: 1.0
-bc_labels: 1024           # planner labels per update (of 16,384 samples), 4 envs per rollout step
+bc_labels: 512            # planner labels per update (of 16,384 samples), 2 envs per rollout step
 bc_label_floor: 0.1       # envs are picked with probability ~ 0.1 + their max LiDAR closeness
-bc_teacher: local         # the teacher of the shipped run (quadjax.planner.TEACHERS)
+bc_teacher: full          # the evaluation planner as the teacher
+bc_buffer: 32768          # labelled samples kept from earlier updates (64 updates of 512)
+bc_buffer_batch: 512      # of them in every minibatch's distillation term

@@ -1,7 +1,7 @@
 seed: 1
-total_steps: 12000000
-scenario: {train: 0.4, train_walls: 0.2, beginner: 0.15, intermediate: 0.1, proficient: 0.05,
-  expert: 0.1}
+total_steps: 9000000
+scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1,
+  beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
   reward: {r_collision: -10000}
 num_envs: 64
@@ -24,10 +24,15 @@ reward_scale: 0.01
 bc_coef: 2.0
 bc_coef_final: 0.5
 bc_anneal_fraction: 1.0
-bc_labels: 1024
+bc_labels: 512
 bc_label_floor: 0.1
+bc_buffer: 32768
+bc_buffer_batch: 512
+bc_teacher: full
 obs_norm: nav
 obs_clip: 10.0
+encoder: cnn
+encoder_options: {}
 conv_features: [1]
 conv_kernel: 5
 conv_stride: 2
