@@ -116,6 +116,11 @@ class TrainConfig:
         return self.batch_size // self.num_minibatches
 
     @property
+    def bc_envs_per_step(self) -> int:
+        """Envs labelled by the teacher at each rollout step: ceil(bc_labels / num_steps), at most num_envs."""
+        return min(-(-self.bc_labels // self.num_steps), self.num_envs)
+
+    @property
     def num_updates(self) -> int:
         """PPO updates in the run: total_steps // batch_size (the budget is rounded down)."""
         return self.total_steps // self.batch_size
@@ -156,7 +161,7 @@ class TrainConfig:
         need(1 <= self.bc_labels <= 1_000_000, "bc_labels", "must be in [1, 1000000]")
         need(0.0 < self.bc_label_floor <= 1000.0, "bc_label_floor", "must be in (0, 1000]")
         if self.num_steps >= 1 and self.num_envs >= 1:
-            per_update = min(-(-self.bc_labels // self.num_steps), self.num_envs) * self.num_steps
+            per_update = self.bc_envs_per_step * self.num_steps
             need(self.bc_buffer == 0 or per_update <= self.bc_buffer <= 10_000_000, "bc_buffer",
                  f"must be 0 (off) or in [{per_update}, 10000000]: at least the labels of one update "
                  f"(ceil(bc_labels / num_steps) * num_steps)")
@@ -421,7 +426,9 @@ def parse_train_args(argv: Sequence[str] | None = None) -> TrainArgs:
                        help="jax.distributed coordinator (process 0's address) for a multi-host run")
     scale.add_argument("--num-processes", type=int, default=None, metavar="P", help="processes in all")
     scale.add_argument("--process-id", type=int, default=None, metavar="I", help="this process, 0..P-1")
-    parser.add_argument("--logger", choices=("jsonl", "tensorboard"), default="jsonl",
+    from quadjax.tensorboard import LOGGERS
+
+    parser.add_argument("--logger", choices=LOGGERS, default="jsonl",
                         help="tensorboard: also write TensorBoard event files of every metric (quadjax[tensorboard])")
     add_config_arguments(parser)
     args = parser.parse_args(argv)

@@ -64,9 +64,9 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
     config = loaded.config
     if config.encoder != "cnn":
         raise ExportError(f"{source}: encoder {config.encoder!r} cannot be exported (only the thesis's 'cnn')")
-    for field, value in (("activation", config.activation),):
-        if value not in EXPORT_ACTIVATIONS:
-            raise ExportError(f"{source}: {field} {value!r} cannot be exported (one of {EXPORT_ACTIVATIONS})")
+    if config.activation not in EXPORT_ACTIVATIONS:
+        raise ExportError(f"{source}: activation {config.activation!r} cannot be exported "
+                          f"(one of {EXPORT_ACTIVATIONS})")
     params = loaded.params["params"]
     encoder = params["encoder" if config.share_encoder else "actor_encoder"]
     arrays: dict[str, np.ndarray] = {}
@@ -133,8 +133,9 @@ def build_onnx(arrays: dict[str, np.ndarray], meta: dict[str, Any]):
     from onnx import TensorProto, helper, numpy_helper
 
     nodes: list = []
-    inits: list = [numpy_helper.from_array(v, name=k) for k, v in arrays.items() if not k.endswith("_kernel")
-                   or not k.startswith("conv_")]
+    # every array is an initializer under its own name, except the conv kernels (added transposed to OIHW below)
+    inits: list = [numpy_helper.from_array(v, name=k) for k, v in arrays.items()
+                   if not (k.startswith("conv_") and k.endswith("_kernel"))]
 
     def const(name: str, value) -> str:
         inits.append(numpy_helper.from_array(np.asarray(value), name=name))
@@ -218,7 +219,6 @@ def build_onnx(arrays: dict[str, np.ndarray], meta: dict[str, Any]):
 
 
 def write_onnx(arrays: dict[str, np.ndarray], meta: dict[str, Any], out: str | Path) -> list[Path]:
-
     from quadjax.checkpoint import atomic_write_bytes
 
     out = Path(out)
@@ -269,7 +269,8 @@ def fly_host_policy(env, act, key, num_episodes: int, params=None, max_steps: in
         ended = np.asarray(term | trunc) & ~done
         success |= ended & np.asarray(info["success"])
         collision |= ended & np.asarray(info["collision"])
-        position[ended] = np.asarray(state.quad[:, 0:3])[ended]
+        if ended.any():  # the positions cross to the host only when an episode ends
+            position[ended] = np.asarray(state.quad[:, 0:3])[ended]
         steps += ~done
         done |= ended
         if done.all():

@@ -107,8 +107,8 @@ def distillation_loss(mean: jax.Array, label: jax.Array, mask: jax.Array) -> jax
     The student's Gaussian mean is regressed on the teacher's action at the states the *student* visited
     (DAgger's on-policy labelling, Ross et al. 2011), which is what lets a LiDAR-only policy learn from a
     planner that sees the whole world (Lee et al. 2020, Loquercio et al. 2021)."""
-    err = jnp.sum(jnp.square(mean - label), axis=-1)
-    return jnp.sum(mask * err) / jnp.maximum(jnp.sum(mask), 1.0)
+    total, count = distillation_sums(mean, label, mask)
+    return total / jnp.maximum(count, 1.0)
 
 
 def distillation_sums(mean: jax.Array, label: jax.Array, mask: jax.Array) -> tuple[jax.Array, jax.Array]:

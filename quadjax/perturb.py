@@ -187,11 +187,6 @@ def corrupt_distances(key: jax.Array, distance: jax.Array, s: PerturbState, rang
     return jnp.where(spurious, jnp.minimum(noisy, fake), noisy)
 
 
-def air_velocity(s: PerturbState) -> jax.Array:
-    """The wind the quadcopter flies in now, world frame (mean + gust)."""
-    return s.wind + s.gust
-
-
 def from_dict(data: Any) -> Perturbations | None:
     """``None``/`Perturbations` pass through; a mapping becomes `Perturbations.create(**data)`."""
     if data is None or isinstance(data, Perturbations):

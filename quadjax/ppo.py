@@ -222,7 +222,7 @@ def make_trainer(
     num_updates = config.num_updates
     distill = config.bc_coef > 0.0 or config.bc_coef_final > 0.0
     teacher = planner_teacher(config.bc_teacher) if teacher is None else teacher
-    labels_per_step = min(-(-config.bc_labels // num_steps), num_envs)  # ceil(bc_labels / num_steps) envs
+    labels_per_step = config.bc_envs_per_step
     use_buffer = distill and config.bc_buffer > 0
 
     if config.lr_schedule == "linear":
