@@ -23,6 +23,12 @@ longer program differently), a little slower.
   constant velocity v of speed ``sphere_speed_mps`` and a sway s of amplitude ``sphere_sway_m`` (period
   ``sphere_sway_period_s``), each in a random direction per sphere and episode. LiDAR, collision, reward and the
   privileged planner see the current positions (``state.world.centers`` is kept current).
+* **Crossing spheres**: ``sphere_cross_mps`` adds to every sphere a velocity of that speed perpendicular to the
+  path at the sphere's closest path point (random direction in the normal plane), timed so that the sphere is
+  at its generated position -- on or near the path -- when a quadcopter flying the path at the controller's
+  cruise speed (``ControllerGains.speed_des_mps``) reaches that point: c_0 = c_gen - v t_arrive,
+  t_arrive = (u_sphere - u_start) / U_d. Unlike a random drift, which mostly carries a sphere off the path, a
+  crossing sphere meets the quadcopter where the world put it, coming from the side.
 """
 
 from __future__ import annotations
@@ -34,13 +40,15 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from quadjax import path as qpath
 from quadjax.params import QuadParams, check_range
 
 Range = tuple[float, float]
 
 #: Perturbations whose range is a probability (in [0, 1]), a non-negative magnitude, or a positive scale.
 PROBABILITIES = ("lidar_dropout", "lidar_false_return")
-MAGNITUDES = ("lidar_noise_m", "lidar_noise_frac", "wind_mps", "gust_mps", "sphere_speed_mps", "sphere_sway_m")
+MAGNITUDES = ("lidar_noise_m", "lidar_noise_frac", "wind_mps", "gust_mps", "sphere_speed_mps", "sphere_sway_m",
+              "sphere_cross_mps")
 SCALES = ("mass_scale", "inertia_scale", "drag_scale", "thrust_scale")
 
 
@@ -62,6 +70,7 @@ class Perturbations:
     sphere_speed_mps: Range = (0.0, 0.0)  # constant sphere velocity, random direction [m/s]
     sphere_sway_m: Range = (0.0, 0.0)  # sinusoidal sway amplitude about the centre, random direction [m]
     sphere_sway_period_s: float = 10.0
+    sphere_cross_mps: Range = (0.0, 0.0)  # speed across the path, timed to meet the quadcopter [m/s]
 
     @classmethod
     def create(cls, **ranges: Any) -> Perturbations:
@@ -137,8 +146,26 @@ def scaled_quad(quad: QuadParams, mass: jax.Array, inertia: jax.Array, drag: jax
     )
 
 
-def sample(key: jax.Array, p: Perturbations, quad: QuadParams, centers: jax.Array) -> PerturbState:
-    """Draw one episode's perturbations (every range uniformly, directions uniformly on the sphere)."""
+def crossing(key: jax.Array, speed: jax.Array, path: qpath.Path, centers: jax.Array, u_start: jax.Array,
+             cruise_mps: float, samples: int = 256) -> tuple[jax.Array, jax.Array]:
+    """``(start centres, velocities)`` of spheres that cross the path where the world put them (``centers``),
+    at the time a quadcopter flying from ``u_start`` at ``cruise_mps`` reaches their closest path point.
+    The direction is uniform in the plane normal to the path tangent there; ``speed``: (K, 1)."""
+    u = jax.vmap(lambda c: qpath.closest_u_global(path, c, samples=samples))(centers)
+    tangent = jax.vmap(lambda s: qpath.evaluate(path, s)[1])(u)
+    tangent = tangent / jnp.maximum(jnp.linalg.norm(tangent, axis=-1, keepdims=True), 1e-9)
+    d = _directions(key, centers.shape[0])
+    d = d - jnp.sum(d * tangent, axis=-1, keepdims=True) * tangent  # the normal-plane part, renormalised
+    d = d / jnp.maximum(jnp.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
+    velocity = speed * d
+    t_arrive = jnp.maximum(u - u_start, 0.0) / cruise_mps
+    return centers - velocity * t_arrive[:, None], velocity
+
+
+def sample(key: jax.Array, p: Perturbations, quad: QuadParams, centers: jax.Array, path: qpath.Path,
+           u_start: jax.Array, cruise_mps: float) -> PerturbState:
+    """Draw one episode's perturbations (every range uniformly, directions uniformly on the sphere); ``path``,
+    ``u_start`` and ``cruise_mps`` time the crossing spheres (`crossing`)."""
     k = jax.random.split(key, 16)
     heading = jax.random.uniform(k[0], (), jnp.float32, -jnp.pi, jnp.pi)
     wind = _uniform(k[1], p.wind_mps) * jnp.stack([jnp.cos(heading), jnp.sin(heading), 0.0])
@@ -147,6 +174,9 @@ def sample(key: jax.Array, p: Perturbations, quad: QuadParams, centers: jax.Arra
     n = centers.shape[0]
     speed = jax.random.uniform(k[4], (n, 1), jnp.float32, *p.sphere_speed_mps)
     sway = jax.random.uniform(k[5], (n, 1), jnp.float32, *p.sphere_sway_m)
+    cross = jax.random.uniform(jax.random.fold_in(key, 16), (n, 1), jnp.float32, *p.sphere_cross_mps)
+    base, v_cross = crossing(jax.random.fold_in(key, 17), cross, path, centers, u_start, cruise_mps)
+    velocity = speed * _directions(k[14], n) + v_cross  # crossing off: v_cross = 0 and base = centers exactly
     return PerturbState(
         lidar_noise_m=_uniform(k[6], p.lidar_noise_m),
         lidar_noise_frac=_uniform(k[7], p.lidar_noise_frac),
@@ -157,8 +187,8 @@ def sample(key: jax.Array, p: Perturbations, quad: QuadParams, centers: jax.Arra
         gust_mps=gust_mps,
         quad=scaled_quad(quad, _uniform(k[10], p.mass_scale), _uniform(k[11], p.inertia_scale),
                          _uniform(k[12], p.drag_scale), _uniform(k[13], p.thrust_scale)),
-        base_centers=centers,
-        velocity=speed * _directions(k[14], n),
+        base_centers=base,
+        velocity=velocity,
         sway=sway * _directions(k[15], n),
     )
 

@@ -12,6 +12,11 @@ All rows use one compiled program: the perturbations are values of the env param
 | ``wind`` | mean wind [m/s] (gusts sigma = half of it, tau 2 s) | 0, 1, 2, 3 |
 | ``mismatch`` | mass, inertia, drag, thrust limits, each within +-x of nominal | 0, 0.1, 0.2, 0.3 |
 | ``moving`` | sphere speed [m/s], random direction per sphere | 0, 0.5, 1, 2 |
+| ``crossing`` | speed [m/s] of spheres crossing the path, timed to meet the quadcopter | 0, 0.5, 1, 2 |
+
+``moving`` mostly carries the spheres off the path (an easier world); ``crossing`` is the moving-obstacle family
+proper: each sphere comes from the side and is where the world put it when a quadcopter at cruise speed gets
+there (`quadjax.perturb.crossing`).
 """
 
 from __future__ import annotations
@@ -25,9 +30,11 @@ LEVELS: dict[str, tuple[float, ...]] = {
     "wind": (0.0, 1.0, 2.0, 3.0),
     "mismatch": (0.0, 0.1, 0.2, 0.3),
     "moving": (0.0, 0.5, 1.0, 2.0),
+    "crossing": (0.0, 0.5, 1.0, 2.0),
 }
 UNITS = {"lidar_noise": "sigma [m]", "lidar_dropout": "dropout probability", "wind": "mean wind [m/s]",
-         "mismatch": "model error +-", "moving": "sphere speed [m/s]"}
+         "mismatch": "model error +-", "moving": "sphere speed [m/s]",
+         "crossing": "crossing speed [m/s]"}
 
 
 def perturbation(kind: str, level: float) -> Perturbations:
@@ -44,6 +51,8 @@ def perturbation(kind: str, level: float) -> Perturbations:
         return Perturbations.create(mass_scale=r, inertia_scale=r, drag_scale=r, thrust_scale=r)
     if kind == "moving":
         return Perturbations.create(sphere_speed_mps=x)
+    if kind == "crossing":
+        return Perturbations.create(sphere_cross_mps=x)
     raise ValueError(f"unknown robustness kind {kind!r}; known: {', '.join(LEVELS)}")
 
 

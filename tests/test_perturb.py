@@ -165,6 +165,32 @@ def test_a_static_sphere_stays_and_is_not_reached_in_time_while_moving_ones_are_
     assert 0 < hit.sum() < N_ENVS  # a random direction brings some spheres into the quadcopter, not all
 
 
+def test_crossing_spheres_cross_the_path_where_the_world_put_them_when_the_quadcopter_arrives():
+    params = _params(sphere_cross_mps=(2.0, 2.0))
+    state0, (_, centers, _, _, sim_steps) = _rollout(params, jax.random.PRNGKey(7))
+    p = state0.perturb
+    base, v = np.asarray(p.base_centers[:, 0], np.float64), np.asarray(p.velocity[:, 0], np.float64)
+    # independent expectation: through three equally spaced waypoints the path is the parabola
+    # y = 0.1 (1 - ((x - 40) / 40)^2), nearly straight; the sphere sits on it at x = 14 m, and a quadcopter at the
+    # cruise speed of 2.5 m/s from its start reaches x = 14 m after (14 - u0) / 2.5 s
+    np.testing.assert_allclose(np.linalg.norm(v, axis=-1), 2.0, rtol=1e-5)
+    tangent = np.array([1.0, 0.2 * (40.0 - 14.0) / 1600.0, 0.0])
+    np.testing.assert_allclose(v @ (tangent / np.linalg.norm(tangent)), 0.0, atol=2e-4)  # across the path
+    t_arrive = (14.0 - np.asarray(state0.u_path, np.float64)) / 2.5
+    np.testing.assert_allclose(base + v * t_arrive[:, None], np.broadcast_to([14.0, 0.0, 0.0], base.shape),
+                               atol=0.05)
+    np.testing.assert_allclose(np.linalg.norm(base[:, 1:], axis=-1), 2.0 * t_arrive, rtol=1e-2)  # starts aside
+    assert len({tuple(np.round(d, 3)) for d in v}) == N_ENVS  # a random direction per episode
+    t = np.asarray(sim_steps, np.float64) * 0.01
+    np.testing.assert_allclose(np.asarray(centers), base[None] + v[None] * t[..., None], atol=2e-4)
+    # nothing of it when the range is off: the drawn spheres stay where the world put them
+    state_off, _ = _rollout(_params(), jax.random.PRNGKey(7))
+    np.testing.assert_allclose(np.asarray(state0.world.centers[:, 0]), base, atol=1e-6)  # the reset shows them aside
+    np.testing.assert_array_equal(np.asarray(state_off.perturb.base_centers[:, 0]),
+                                  np.broadcast_to(np.float32([14.0, 0.0, 0.0]), base.shape))
+    np.testing.assert_array_equal(np.asarray(state_off.perturb.velocity), 0.0)
+
+
 def test_wind_pushes_and_lidar_noise_shows_in_the_scan():
     calm = _rollout(_params(), jax.random.PRNGKey(5))[1]
     windy = _rollout(_params(wind_mps=(4.0, 4.0)), jax.random.PRNGKey(5))[1]
