@@ -214,7 +214,7 @@ class QuadEnv:
         perturbed = None
         if params.perturb is not None:  # keys folded from ``key``: the worlds stay those of the perfect env
             perturbed = qperturb.sample(jax.random.fold_in(key, 1), params.perturb, params.quad, world.centers,
-                                        path, u0, params.gains.speed_des_mps)
+                                        path, u0)
             world = world.replace(centers=qperturb.centers_at(perturbed, zero, params.perturb.sphere_sway_period_s))
         state = EnvState(
             world=world,

@@ -25,9 +25,11 @@ longer program differently), a little slower.
   privileged planner see the current positions (``state.world.centers`` is kept current).
 * **Crossing spheres**: ``sphere_cross_mps`` adds to every sphere a velocity of that speed perpendicular to the
   path at the sphere's closest path point (random direction in the normal plane), timed so that the sphere is
-  at its generated position -- on or near the path -- when a quadcopter flying the path at the controller's
-  cruise speed (``ControllerGains.speed_des_mps``) reaches that point: c_0 = c_gen - v t_arrive,
-  t_arrive = (u_sphere - u_start) / U_d. Unlike a random drift, which mostly carries a sphere off the path, a
+  at its generated position -- on or near the path -- when a quadcopter progressing along the path at
+  ``sphere_cross_eta_mps`` reaches that point: c_0 = c_gen - v t_arrive, t_arrive = (u_sphere - u_start) / eta.
+  The default eta is the thesis controller's steady progress (ERRATA "Controller": about 1.0 m/s, not the
+  2.5 m/s of its velocity reference; the shipped policy flies the 300 m intermediate path in 28,468 simulation
+  steps, 1.05 m/s). Unlike a random drift, which mostly carries a sphere off the path, a
   crossing sphere meets the quadcopter where the world put it, coming from the side.
 """
 
@@ -50,6 +52,7 @@ PROBABILITIES = ("lidar_dropout", "lidar_false_return")
 MAGNITUDES = ("lidar_noise_m", "lidar_noise_frac", "wind_mps", "gust_mps", "sphere_speed_mps", "sphere_sway_m",
               "sphere_cross_mps")
 SCALES = ("mass_scale", "inertia_scale", "drag_scale", "thrust_scale")
+SCALARS = ("gust_tau_s", "sphere_sway_period_s", "sphere_cross_eta_mps")  # single values, not ranges
 
 
 @struct.dataclass
@@ -71,6 +74,7 @@ class Perturbations:
     sphere_sway_m: Range = (0.0, 0.0)  # sinusoidal sway amplitude about the centre, random direction [m]
     sphere_sway_period_s: float = 10.0
     sphere_cross_mps: Range = (0.0, 0.0)  # speed across the path, timed to meet the quadcopter [m/s]
+    sphere_cross_eta_mps: float = 1.05  # the quadcopter's progress along the path that times the crossing [m/s]
 
     @classmethod
     def create(cls, **ranges: Any) -> Perturbations:
@@ -81,7 +85,7 @@ class Perturbations:
             raise ValueError(f"unknown perturbation(s) {sorted(bad)}; allowed: {', '.join(sorted(fields))}")
         out = {}
         for k, v in ranges.items():
-            if k in ("gust_tau_s", "sphere_sway_period_s"):
+            if k in SCALARS:
                 out[k] = float(v)
             else:
                 lo_hi = tuple(float(x) for x in v) if isinstance(v, list | tuple) else (float(v), float(v))
@@ -104,6 +108,7 @@ class Perturbations:
                 raise ValueError(f"{o}.{name} = {(lo, hi)!r}: low must be <= high")
         check_range(o, "gust_tau_s", self.gust_tau_s, 0.0, 1e6, low_inclusive=False)
         check_range(o, "sphere_sway_period_s", self.sphere_sway_period_s, 0.0, 1e6, low_inclusive=False)
+        check_range(o, "sphere_cross_eta_mps", self.sphere_cross_eta_mps, 0.0, 100.0, low_inclusive=False)
         return self
 
 
@@ -149,7 +154,7 @@ def scaled_quad(quad: QuadParams, mass: jax.Array, inertia: jax.Array, drag: jax
 def crossing(key: jax.Array, speed: jax.Array, path: qpath.Path, centers: jax.Array, u_start: jax.Array,
              cruise_mps: float, samples: int = 256) -> tuple[jax.Array, jax.Array]:
     """``(start centres, velocities)`` of spheres that cross the path where the world put them (``centers``),
-    at the time a quadcopter flying from ``u_start`` at ``cruise_mps`` reaches their closest path point.
+    at the time a quadcopter progressing from ``u_start`` at ``cruise_mps`` reaches their closest path point.
     The direction is uniform in the plane normal to the path tangent there; ``speed``: (K, 1)."""
     u = jax.vmap(lambda c: qpath.closest_u_global(path, c, samples=samples))(centers)
     tangent = jax.vmap(lambda s: qpath.evaluate(path, s)[1])(u)
@@ -163,9 +168,9 @@ def crossing(key: jax.Array, speed: jax.Array, path: qpath.Path, centers: jax.Ar
 
 
 def sample(key: jax.Array, p: Perturbations, quad: QuadParams, centers: jax.Array, path: qpath.Path,
-           u_start: jax.Array, cruise_mps: float) -> PerturbState:
-    """Draw one episode's perturbations (every range uniformly, directions uniformly on the sphere); ``path``,
-    ``u_start`` and ``cruise_mps`` time the crossing spheres (`crossing`)."""
+           u_start: jax.Array) -> PerturbState:
+    """Draw one episode's perturbations (every range uniformly, directions uniformly on the sphere); ``path``
+    and ``u_start`` (the start's path parameter) time the crossing spheres (`crossing`)."""
     k = jax.random.split(key, 16)
     heading = jax.random.uniform(k[0], (), jnp.float32, -jnp.pi, jnp.pi)
     wind = _uniform(k[1], p.wind_mps) * jnp.stack([jnp.cos(heading), jnp.sin(heading), 0.0])
@@ -175,7 +180,7 @@ def sample(key: jax.Array, p: Perturbations, quad: QuadParams, centers: jax.Arra
     speed = jax.random.uniform(k[4], (n, 1), jnp.float32, *p.sphere_speed_mps)
     sway = jax.random.uniform(k[5], (n, 1), jnp.float32, *p.sphere_sway_m)
     cross = jax.random.uniform(jax.random.fold_in(key, 16), (n, 1), jnp.float32, *p.sphere_cross_mps)
-    base, v_cross = crossing(jax.random.fold_in(key, 17), cross, path, centers, u_start, cruise_mps)
+    base, v_cross = crossing(jax.random.fold_in(key, 17), cross, path, centers, u_start, p.sphere_cross_eta_mps)
     velocity = speed * _directions(k[14], n) + v_cross  # crossing off: v_cross = 0 and base = centers exactly
     return PerturbState(
         lidar_noise_m=_uniform(k[6], p.lidar_noise_m),

@@ -2,6 +2,8 @@
 
     python evaluate.py --suite robustness --policy runs/X --json rx.json        # one file per policy
     python scripts/plot_robustness.py shipped.json controller.json rx.json --out docs/figures/robustness.png
+
+Files of the same policy (e.g. a suite run in parts with ``--only``) are merged; ``FILE=NAME`` names a line.
 """
 
 from __future__ import annotations
@@ -19,11 +21,12 @@ def main() -> None:
     p.add_argument("--out", default="docs/figures/robustness.png")
     a = p.parse_args()
     results = {}
-    for f in a.files:
+    for spec in a.files:
+        f, _, name = spec.partition("=")
         data = json.loads(Path(f).read_text())
         if data.get("suite") != "robustness":
             raise SystemExit(f"{f}: not a --suite robustness result")
-        results[data["policy"]] = data["rows"]
+        results.setdefault(name or data["policy"], []).extend(data["rows"])
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     plot(results, a.out)
     print(f"wrote {a.out}")

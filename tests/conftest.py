@@ -6,6 +6,7 @@ float32 stays the default (as in production); no test enables x64 globally.
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 
 import jax
@@ -22,6 +23,21 @@ jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 from quadjax.params import ControllerGains, QuadParams  # noqa: E402
+
+
+def slow_enabled(config: pytest.Config) -> bool:
+    """``slow`` tests run with ``pytest -m slow`` or ``QUADJAX_RUN_SLOW=1``; the default suite (CI) skips them."""
+    expr = config.getoption("markexpr") or ""
+    return os.environ.get("QUADJAX_RUN_SLOW") == "1" or ("slow" in expr and "not slow" not in expr)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if slow_enabled(config):
+        return
+    skip = pytest.mark.skip(reason="slow: run with `pytest -m slow` or QUADJAX_RUN_SLOW=1")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
 
 
 def load_vectors(name: str) -> dict:

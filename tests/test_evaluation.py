@@ -3,7 +3,6 @@ the compiled episode runner end to end (zero action on beginner: the controller 
 
 from __future__ import annotations
 
-import os
 
 import jax
 import numpy as np
@@ -15,11 +14,6 @@ from quadjax import evaluation as qeval
 BEGINNER = qenv.make("beginner")
 NUM_EPISODES = 16  # the 100-episode figure of the issue is `test_zero_action_beginner_100_episodes` (slow)
 run_beginner = qeval.make_episode_runner(BEGINNER, qeval.zero_policy, NUM_EPISODES)
-
-
-def _slow_enabled(config) -> bool:
-    expr = config.getoption("markexpr") or ""
-    return os.environ.get("QUADJAX_RUN_SLOW") == "1" or ("slow" in expr and "not slow" not in expr)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -104,9 +98,7 @@ def test_runner_reports_time_limit_as_timeout():
 
 
 @pytest.mark.slow
-def test_zero_action_beginner_100_episodes(request):
+def test_zero_action_beginner_100_episodes():
     """Issue 3's figure: 100 episodes, success 100 %, APE <= 0.10 m (~20 s on 2 cores). Run with -m slow."""
-    if not _slow_enabled(request.config):
-        pytest.skip("slow: run with `pytest -m slow` or QUADJAX_RUN_SLOW=1")
     run = qeval.make_episode_runner(BEGINNER, qeval.zero_policy, 100)
     _check_zero_action_beginner(run(jax.random.key(100), BEGINNER.default_params), 100)

@@ -166,13 +166,13 @@ def test_a_static_sphere_stays_and_is_not_reached_in_time_while_moving_ones_are_
 
 
 def test_crossing_spheres_cross_the_path_where_the_world_put_them_when_the_quadcopter_arrives():
-    params = _params(sphere_cross_mps=(2.0, 2.0))
+    params = _params(sphere_cross_mps=(2.0, 2.0), sphere_cross_eta_mps=2.5)
     state0, (_, centers, _, _, sim_steps) = _rollout(params, jax.random.PRNGKey(7))
     p = state0.perturb
     base, v = np.asarray(p.base_centers[:, 0], np.float64), np.asarray(p.velocity[:, 0], np.float64)
     # independent expectation: through three equally spaced waypoints the path is the parabola
     # y = 0.1 (1 - ((x - 40) / 40)^2), nearly straight; the sphere sits on it at x = 14 m, and a quadcopter at the
-    # cruise speed of 2.5 m/s from its start reaches x = 14 m after (14 - u0) / 2.5 s
+    # progress of 2.5 m/s (sphere_cross_eta_mps) from its start reaches x = 14 m after (14 - u0) / 2.5 s
     np.testing.assert_allclose(np.linalg.norm(v, axis=-1), 2.0, rtol=1e-5)
     tangent = np.array([1.0, 0.2 * (40.0 - 14.0) / 1600.0, 0.0])
     np.testing.assert_allclose(v @ (tangent / np.linalg.norm(tangent)), 0.0, atol=2e-4)  # across the path
@@ -219,6 +219,7 @@ def test_perturbations_off_change_nothing_and_none_is_the_default():
     ({"wind_mps": (3.0, 1.0)}, "low must be <= high"),
     ({"mass_scale": (0.0, 1.0)}, "mass_scale"),
     ({"gust_tau_s": 0.0}, "gust_tau_s"),
+    ({"sphere_cross_eta_mps": -1.0}, "sphere_cross_eta_mps"),
     ({"wind": 3.0}, "unknown perturbation"),
 ])
 def test_bad_perturbation_ranges_are_one_line_errors(ranges, word):

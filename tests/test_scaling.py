@@ -2,6 +2,10 @@
 program equal the seeds run one by one; the env batch sharded over 2 (forced host) devices equals one device;
 a two-process ``jax.distributed`` run on loopback completes and agrees. Multi-device checks run in
 subprocesses (XLA_FLAGS must be set before JAX starts) so the rest of the suite keeps one device.
+
+The multi-device and the two-process training checks compile several programs in subprocesses (2-5 minutes
+each on a 2-core machine): they are ``slow`` (``pytest -m slow`` or ``QUADJAX_RUN_SLOW=1``), outside the default
+suite that CI runs; the multi-seed run and the two-process resume refusal stay in it.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import time
 
 import jax
 import numpy as np
+import pytest
 from train_support import REPO, SMOKE, train_script
 
 from quadjax import checkpoint as ckpt
@@ -89,6 +94,7 @@ SHARDED = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # subprocesses that compile multi-device programs: minutes on a 2-core CI machine
 def test_sharded_training_over_two_devices_equals_one_device(tmp_path):
     result = subprocess.run([sys.executable, "-c", SHARDED, str(SMOKE)], env=_env(2), capture_output=True,
                             text=True, timeout=300)
@@ -126,6 +132,7 @@ EVALUATE_SHARDED = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # subprocesses that compile multi-device programs: minutes on a 2-core CI machine
 def test_sharded_evaluation_over_two_devices_equals_one_device(tmp_path, capsys):
     world = tmp_path / "short.json"
     world.write_text(json.dumps({"waypoints": [[0, 0, 0], [12, 0.5, 0], [24, 0, 0]],
@@ -173,6 +180,7 @@ def _wait_all(procs: list[subprocess.Popen], timeout: float = 300) -> list[str]:
     return logs
 
 
+@pytest.mark.slow  # subprocesses that compile multi-device programs: minutes on a 2-core CI machine
 def test_two_process_run_stops_together_resumes_and_agrees_with_one_process(tmp_path):
     """Two ``jax.distributed`` processes on loopback train one run; Ctrl-C reaching only process 1 stops
     both after the same update with a checkpoint (no process left waiting in a collective); both resume it;
