@@ -3,7 +3,6 @@ the compiled episode runner end to end (zero action on beginner: the controller 
 
 from __future__ import annotations
 
-
 import jax
 import numpy as np
 import pytest
