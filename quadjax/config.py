@@ -79,6 +79,7 @@ class TrainConfig:
     bc_label_floor: float = 0.1  # envs are labelled with probability ~ bc_label_floor + max LiDAR closeness
     bc_buffer: int = 0  # DAgger's aggregated dataset: labelled samples kept from earlier updates (0: off)
     bc_buffer_batch: int = 256  # samples of that buffer added to every minibatch's distillation term
+    bc_hard_weight: float = 0.0  # hard-example weight beta: sample i counts 1 + beta e_i / e_mean (0: plain mean)
     bc_teacher: str = "local"  # planner preset of the teacher (quadjax.planner.TEACHERS): "local", "full" or "visible"
 
     # --- observation normalisation (not in the thesis; statistics live in the train state/checkpoint) ---
@@ -166,6 +167,7 @@ class TrainConfig:
                  f"must be 0 (off) or in [{per_update}, 10000000]: at least the labels of one update "
                  f"(ceil(bc_labels / num_steps) * num_steps)")
         need(1 <= self.bc_buffer_batch <= 1_000_000, "bc_buffer_batch", "must be in [1, 1000000]")
+        need(0.0 <= self.bc_hard_weight <= 100.0, "bc_hard_weight", "must be in [0, 100]")
         from quadjax.planner import TEACHERS  # the one list of teacher presets
 
         need(self.bc_teacher in TEACHERS, "bc_teacher", f"must be one of {tuple(TEACHERS)}")

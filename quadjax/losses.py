@@ -111,10 +111,21 @@ def distillation_loss(mean: jax.Array, label: jax.Array, mask: jax.Array) -> jax
     return total / jnp.maximum(count, 1.0)
 
 
-def distillation_sums(mean: jax.Array, label: jax.Array, mask: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """``(sum of mask * |mu(o) - a_teacher|^2, sum of mask)``: `distillation_loss` before the division, so that
-    labels from several sources (this update's rollout, the aggregated buffer) are averaged together."""
-    return jnp.sum(mask * jnp.sum(jnp.square(mean - label), axis=-1)), jnp.sum(mask)
+def distillation_sums(mean: jax.Array, label: jax.Array, mask: jax.Array,
+                      hard_weight: float = 0.0) -> tuple[jax.Array, jax.Array]:
+    """``(sum of w * mask * |mu(o) - a_teacher|^2, sum of w * mask)``: `distillation_loss` before the division, so
+    that labels from several sources (this update's rollout, the aggregated buffer) are averaged together.
+
+    ``hard_weight`` beta > 0 weights each labelled sample by w_i = 1 + beta e_i / e_mean (e_i its squared error,
+    e_mean the mean over the labelled samples, both without gradient): hard-example mining, so that the few
+    states where the student is far from the teacher (the onset of a detour) are not averaged away by the many
+    it already imitates. beta = 0 (the default) is the plain mean, w = 1."""
+    err = jnp.sum(jnp.square(mean - label), axis=-1)
+    if hard_weight > 0.0:  # static: the default compiles none of it
+        e = jax.lax.stop_gradient(err)
+        e_mean = jnp.sum(mask * e) / jnp.maximum(jnp.sum(mask), 1.0)
+        mask = mask * (1.0 + hard_weight * e / (e_mean + 1e-8))
+    return jnp.sum(mask * err), jnp.sum(mask)
 
 
 def distillation_weight(config: TrainConfig, update: jax.Array) -> jax.Array:

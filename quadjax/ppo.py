@@ -329,11 +329,12 @@ def make_trainer(
             )
             if not distill:
                 return terms.total, (terms, None)
-            total, count = distillation_sums(mean, mb.label, mb.label_mask)
+            total, count = distillation_sums(mean, mb.label, mb.label_mask, config.bc_hard_weight)
             if replay is not None:  # samples of the aggregated buffer (DAgger), averaged with this update's
                 replay_obs, replay_label, replay_valid = replay
                 replay_mean, _, _ = network.apply(params, replay_obs)
-                more_total, more_count = distillation_sums(replay_mean, replay_label, replay_valid)
+                more_total, more_count = distillation_sums(replay_mean, replay_label, replay_valid,
+                                                           config.bc_hard_weight)
                 total, count = total + more_total, count + more_count
             bc = total / jnp.maximum(count, 1.0)
             return terms.total + bc_weight * bc, (terms, bc)

@@ -337,6 +337,17 @@ def test_distillation_loss_and_weight_against_numpy():
     got = losses.distillation_loss(jnp.asarray(mean), jnp.asarray(label), jnp.asarray(mask))
     np.testing.assert_allclose(float(got), ref, rtol=1e-5)
     assert float(losses.distillation_loss(jnp.asarray(mean), jnp.asarray(label), jnp.zeros(10))) == 0.0
+    # hard-example weights: w_i = 1 + beta e_i / mean(e) over the labelled samples, a weighted mean of the errors
+    e = np.sum((mean - label) ** 2, -1)
+    w = mask * (1.0 + 3.0 * e / (np.sum(mask * e) / mask.sum()))
+    total, count = losses.distillation_sums(jnp.asarray(mean), jnp.asarray(label), jnp.asarray(mask), 3.0)
+    np.testing.assert_allclose([float(total), float(count)], [np.sum(w * e), w.sum()], rtol=1e-5)
+    plain = losses.distillation_sums(jnp.asarray(mean), jnp.asarray(label), jnp.asarray(mask))
+    np.testing.assert_allclose([float(x) for x in plain], [np.sum(mask * e), mask.sum()], rtol=1e-5)
+    # the weights carry no gradient: d(total)/d(mean) is w_i * 2 (mu_i - a_i), the hard sample's larger
+    grad = jax.grad(lambda m: losses.distillation_sums(m, jnp.asarray(label), jnp.asarray(mask), 3.0)[0])(
+        jnp.asarray(mean))
+    np.testing.assert_allclose(np.asarray(grad), 2.0 * w[:, None] * (mean - label), rtol=1e-4, atol=1e-6)
     config = TrainConfig(**TINY, total_steps=8 * 16 * 10, bc_coef=2.0, bc_coef_final=0.5, bc_anneal_fraction=0.5)
     weights = [float(losses.distillation_weight(config, jnp.asarray(u))) for u in (0, 2, 5, 9)]
     np.testing.assert_allclose(weights, [2.0, 2.0 - 1.5 * 2 / 5, 0.5, 0.5], rtol=1e-6)

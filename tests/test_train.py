@@ -84,6 +84,7 @@ def test_cli_overrides_and_coercion(tmp_path):
         ({"scenario": {"beginner": -1.0}}, ["scenario"]),
         ({"seed": -1}, ["seed"]),
         ({"actor_hidden": [128, 0]}, ["actor_hidden"]),
+        ({"bc_hard_weight": -0.5}, ["bc_hard_weight"]),
     ],
 )
 def test_bad_config_values_are_rejected_naming_the_field(data, names):
