@@ -152,9 +152,9 @@ def scaled_quad(quad: QuadParams, mass: jax.Array, inertia: jax.Array, drag: jax
 
 
 def crossing(key: jax.Array, speed: jax.Array, path: qpath.Path, centers: jax.Array, u_start: jax.Array,
-             cruise_mps: float, samples: int = 256) -> tuple[jax.Array, jax.Array]:
+             eta_mps: jax.Array, samples: int = 256) -> tuple[jax.Array, jax.Array]:
     """``(start centres, velocities)`` of spheres that cross the path where the world put them (``centers``),
-    at the time a quadcopter progressing from ``u_start`` at ``cruise_mps`` reaches their closest path point.
+    at the time a quadcopter progressing from ``u_start`` at ``eta_mps`` reaches their closest path point.
     The direction is uniform in the plane normal to the path tangent there; ``speed``: (K, 1)."""
     u = jax.vmap(lambda c: qpath.closest_u_global(path, c, samples=samples))(centers)
     tangent = jax.vmap(lambda s: qpath.evaluate(path, s)[1])(u)
@@ -163,7 +163,7 @@ def crossing(key: jax.Array, speed: jax.Array, path: qpath.Path, centers: jax.Ar
     d = d - jnp.sum(d * tangent, axis=-1, keepdims=True) * tangent  # the normal-plane part, renormalised
     d = d / jnp.maximum(jnp.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
     velocity = speed * d
-    t_arrive = jnp.maximum(u - u_start, 0.0) / cruise_mps
+    t_arrive = jnp.maximum(u - u_start, 0.0) / eta_mps
     return centers - velocity * t_arrive[:, None], velocity
 
 

@@ -15,8 +15,8 @@ All rows use one compiled program: the perturbations are values of the env param
 | ``crossing`` | speed [m/s] of spheres crossing the path, timed to meet the quadcopter | 0, 0.5, 1, 2 |
 
 ``moving`` mostly carries the spheres off the path (an easier world); ``crossing`` is the moving-obstacle family
-proper: each sphere comes from the side and is where the world put it when a quadcopter at cruise speed gets
-there (`quadjax.perturb.crossing`).
+proper: each sphere comes from the side and is where the world put it when the quadcopter, progressing at
+``Perturbations.sphere_cross_eta_mps``, gets there (`quadjax.perturb.crossing`).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import quadjax.env as qenv
-from quadjax.evaluation import call_policy
+from quadjax.evaluation import call_policy, freeze_finished
 from quadjax.policy import load_policy_fn
 
 
@@ -43,9 +43,9 @@ def main() -> None:
             act_s = call_policy(student, obs, k, state, params)
             obs2, state2, _, term, trunc, _ = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))(
                 jax.random.split(k, a.episodes), state, act_t, params)
-            keep = lambda x, y: jnp.where(alive.reshape((-1,) + (1,) * (x.ndim - 1)), x, y)  # noqa: E731
-            return (jax.tree.map(keep, obs2, obs), jax.tree.map(keep, state2, state), alive & ~(term | trunc)), (
-                state.quad[:, 0:3], act_t, act_s, alive)
+            ended = ~alive
+            carry = (freeze_finished(ended, obs, obs2), freeze_finished(ended, state, state2), alive & ~(term | trunc))
+            return carry, (state.quad[:, 0:3], act_t, act_s, alive)
 
         _, out = jax.lax.scan(body, (obs, state, jnp.ones(a.episodes, bool)), jax.random.split(key, a.steps))
         return out
