@@ -60,6 +60,28 @@ DEEP_CUP = CupRange(
 NO_CUP = CupRange(count=0)
 
 
+class ClutterRange(NamedTuple):
+    """A random cluster of small spheres around a stretch of the path (training world kind ``train_clutter``).
+
+    ``count`` spheres (at most CUP_SLOTS) of radius U(radius_m), each at arc length u ~ U(u_c - half_length_m,
+    u_c + half_length_m), u_c ~ U(0.35, 0.65) L, offset uniformly over a disk of ``tube_m`` radius in that
+    point's normal plane; a candidate closer than ``gap_m`` (surface to surface) to a sphere already placed is
+    drawn again (PLACEMENT_TRIES times, then dropped), so passages stay open. Many small spheres: what a
+    thesis training world (6 spheres of r 4-10 m) never shows, and what the 24-degree rays resolve only
+    near."""
+
+    count: int = 0
+    radius_m: tuple[float, float] = (0.6, 2.5)
+    half_length_m: float = 15.0
+    tube_m: float = 11.0
+    gap_m: float = 3.0
+
+
+NO_CLUTTER = ClutterRange()
+#: The ``train_clutter`` cluster: 10 spheres, r 0.6-2.5 m, over 30 m of path within 11 m of it.
+CLUTTER = ClutterRange(count=10)
+
+
 @struct.dataclass
 class ScenarioSpec:
     """Everything that defines a scenario, as arrays (vmappable, stackable into a mixture)."""
@@ -89,6 +111,8 @@ class ScenarioSpec:
     cup_offset_m: jax.Array  # () max displacement of the cup's centre in the normal plane
     cup_outer_max_m: jax.Array  # () shell radius <= this minus the sphere radius
     cup_ring: jax.Array  # () bool: CupRange.layout == "ring"
+    clutter_count: jax.Array  # () int32: a cluster of this many small spheres (0 = none; see `_place_clutter`)
+    clutter_ranges: jax.Array  # (5,) ClutterRange's radius low/high, half_length_m, tube_m, gap_m
 
     @property
     def obstacle_capacity(self) -> int:
@@ -179,6 +203,7 @@ def random_spec(
     obstacle_capacity: int = OBSTACLE_CAPACITY,
     wall: tuple[int, int, float, float, float] = (0, 0, 1.0, 1.0, 0.0),
     cup: CupRange = NO_CUP,
+    clutter: ClutterRange = NO_CLUTTER,
 ) -> ScenarioSpec:
     """A random-path scenario with randomly placed spheres.
 
@@ -187,12 +212,14 @@ def random_spec(
     ``wall = (min_count, max_count, r_lo, r_hi, gap_hi)`` adds a wall of spheres across the path at its
     midpoint, along a random direction of the normal plane (a training world that forces wide detours).
     ``cup`` adds a random concave shell of spheres at the midpoint (`CupRange`, `_place_cup`).
+    ``clutter`` adds a cluster of small spheres around a stretch of the path (`ClutterRange`, `_place_clutter`).
     """
     if wall[1] > WALL_SLOTS or wall[0] > wall[1]:
         raise ValueError(f"wall count range {wall[:2]} must satisfy 0 <= min <= max <= {WALL_SLOTS}")
     _check_cup(cup)
-    if cup.count and wall[1]:
-        raise ValueError("a scenario can hold a wall or a cup, not both (they share the first obstacle slots)")
+    _check_clutter(clutter)
+    if sum(bool(x) for x in (cup.count, wall[1], clutter.count)) > 1:
+        raise ValueError("a scenario can hold one of a wall, a cup or clutter (they share the first obstacle slots)")
     if len(slots) > RANDOM_SLOTS:
         raise ValueError(f"at most {RANDOM_SLOTS} random obstacles, got {len(slots)}")
     return _spec(
@@ -206,7 +233,21 @@ def random_spec(
         radius_range_m=radius_range_m,
         wall=wall,
         cup=cup,
+        clutter=clutter,
     )
+
+
+def _check_clutter(clutter: ClutterRange) -> None:
+    """One-line errors naming the bad `ClutterRange` field and its allowed range."""
+    if not 0 <= clutter.count <= CUP_SLOTS:
+        raise ValueError(f"clutter count = {clutter.count} must be in [0, {CUP_SLOTS}]")
+    lo, hi = clutter.radius_m
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi <= 50.0):
+        raise ValueError(f"clutter radius_m = ({lo}, {hi}) must satisfy 0 < low <= high <= 50")
+    for field, high in (("half_length_m", 500.0), ("tube_m", 100.0), ("gap_m", 50.0)):
+        value = getattr(clutter, field)
+        if not (math.isfinite(value) and 0.0 <= value <= high):
+            raise ValueError(f"clutter {field} = {value} must be in [0, {high}]")
 
 
 def _check_cup(cup: CupRange) -> None:
@@ -242,6 +283,7 @@ def _spec(
     time_limit_scale: float = 1.0,
     wall: tuple[int, int, float, float, float] = (0, 0, 1.0, 1.0, 0.0),
     cup: CupRange = NO_CUP,
+    clutter: ClutterRange = NO_CLUTTER,
 ) -> ScenarioSpec:
     w = np.repeat(waypoints[-1:], WAYPOINT_CAPACITY, axis=0)
     w[: len(waypoints)] = waypoints
@@ -285,6 +327,8 @@ def _spec(
         cup_offset_m=f32(cup.offset_m),
         cup_outer_max_m=f32(cup.outer_max_m),
         cup_ring=jnp.asarray(cup.layout == "ring"),
+        clutter_count=jnp.asarray(clutter.count, jnp.int32),
+        clutter_ranges=f32([*clutter.radius_m, clutter.half_length_m, clutter.tube_m, clutter.gap_m]),
     )
 
 
@@ -337,6 +381,11 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=CupRange())
     if name == "train_deep_cups":  # quadjax's extra training world: a cup passable only at the action's corners
         return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=DEEP_CUP)
+    if name == "train_clutter":  # quadjax's extra training world: small spheres clustered around the path
+        return random_spec(
+            (mid, *[(1 / 6, 5 / 6, True)] * 5), radius_range_m=CLUTTER.radius_m, obstacle_capacity=cap,
+            clutter=CLUTTER,
+        )
     if name == "horizontal":
         c, r = _stack_column(1)
         return fixed_spec([[0, 0, 0], [50, 0.1, 0], [100, 0, 0]], c, r, 5.0, obstacle_capacity, name)
@@ -360,6 +409,7 @@ SCENARIOS = (
     "train_large",
     "train_cups",
     "train_deep_cups",
+    "train_clutter",
     "beginner",
     "beginner_off_path",
     "intermediate",
@@ -485,8 +535,10 @@ def generate_world(key: jax.Array, spec: ScenarioSpec) -> World:
     path = qpath.make_path(waypoints, n)
     k_obs, k_wall = jax.random.split(k_obs)
     k_wall, k_cup = jax.random.split(k_wall)
+    k_clutter = jax.random.fold_in(k_obs, 1)  # a new stream: every other world kind draws what it drew before
     centers, radii, mask = _place_wall(k_wall, spec, path, spec.centers, spec.radii, spec.mask)
     centers, radii, mask = _place_cup(k_cup, spec, path, centers, radii, mask)
+    centers, radii, mask = _place_clutter(k_clutter, spec, path, centers, radii, mask)
     centers, radii, mask = _place_random_obstacles(k_obs, spec, path, centers, radii, mask)
     noise = jax.random.uniform(k_start, (3,), minval=-1.0, maxval=1.0) * spec.start_noise_m
     return World(
@@ -564,6 +616,45 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     centers = centers.at[:k].set(jnp.where(in_cup[:k, None], cup_c[:k], centers[:k]))
     radii = radii.at[:k].set(jnp.where(in_cup[:k], sphere_r[:k], radii[:k]))
     mask = mask.at[:k].set(in_cup[:k] | mask[:k])
+    return centers, radii, mask
+
+
+def _place_clutter(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
+    """Clutter (training world kind, `ClutterRange`): ``clutter_count`` small spheres in the first slots, one
+    after another, each at u ~ U(u_c - half_length, u_c + half_length) (u_c ~ U(0.35, 0.65) L, clipped to the
+    path), offset by rho (cos psi n + sin psi b) with rho = tube sqrt(U) (uniform over the disk); a candidate
+    within ``gap_m`` (surface to surface) of a sphere already placed, or within r + 5 m of the path's end, is
+    rejected; after PLACEMENT_TRIES rejections the slot stays empty."""
+    r_lo, r_hi, half_len, tube, gap = (spec.clutter_ranges[i] for i in range(5))
+    k_c, k_slots = jax.random.split(key)
+    u_c = jax.random.uniform(k_c, (), minval=0.35, maxval=0.65) * path.length
+    end = path.waypoints[path.num_waypoints - 1]
+    k = min(CUP_SLOTS, centers.shape[0])
+
+    def place(carry, inputs):
+        centers, radii, mask = carry
+        i, key = inputs
+        ku, kr, krho, kpsi = jax.random.split(key, 4)
+        u = jnp.clip(u_c + jax.random.uniform(ku, (PLACEMENT_TRIES,), minval=-1.0, maxval=1.0) * half_len,
+                     0.0, path.length)
+        r = jax.random.uniform(kr, (PLACEMENT_TRIES,), minval=r_lo, maxval=r_hi)
+        rho = tube * jnp.sqrt(jax.random.uniform(krho, (PLACEMENT_TRIES,)))
+        psi = jax.random.uniform(kpsi, (PLACEMENT_TRIES,), maxval=2.0 * jnp.pi)
+        base, _, nrm, bin_ = jax.vmap(lambda s: qpath.frame(path, s))(u)
+        cand = base + rho[:, None] * (jnp.cos(psi)[:, None] * nrm + jnp.sin(psi)[:, None] * bin_)
+        ok_end = jnp.linalg.norm(cand - end, axis=-1) > r + 5.0
+        dist = jnp.linalg.norm(cand[:, None, :] - centers[None, :, :], axis=-1)
+        ok_other = jnp.all((dist > r[:, None] + radii[None, :] + gap) | ~mask[None, :], axis=-1)
+        ok = ok_end & ok_other
+        j = jnp.argmax(ok)
+        placed = (i < spec.clutter_count) & ok[j]
+        centers = centers.at[i].set(jnp.where(placed, cand[j], centers[i]))
+        radii = radii.at[i].set(jnp.where(placed, r[j], radii[i]))
+        mask = mask.at[i].set(placed | mask[i])
+        return (centers, radii, mask), None
+
+    keys = jax.random.split(k_slots, k)
+    (centers, radii, mask), _ = jax.lax.scan(place, (centers, radii, mask), (jnp.arange(k), keys))
     return centers, radii, mask
 
 

@@ -57,7 +57,7 @@ def main() -> None:
             ax.set_title(f"{kind} world {k}", fontsize=9)
             ax.set_xlabel("n [m]")
             ax.set_ylabel("b [m]")
-    fig.suptitle("Cup worlds seen along the path (dark: sphere, light: + 1 m safety; dashed: action reach, "
+    fig.suptitle("Training worlds seen along the path (dark: sphere, light: + 1 m safety; dashed: action reach, "
                  "green: its corners)", fontsize=10)
     fig.tight_layout()
     fig.savefig(args.out, dpi=110)

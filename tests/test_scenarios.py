@@ -479,5 +479,46 @@ def test_deep_cups_close_every_straight_line_within_reach_but_not_the_corners():
 def test_bad_cup_ranges_name_the_field(cup, message):
     with pytest.raises(ValueError, match=message):
         qscen.random_spec((), cup=cup)
-    with pytest.raises(ValueError, match="wall or a cup"):
+    with pytest.raises(ValueError, match="one of a wall, a cup or clutter"):
         qscen.random_spec((), cup=qscen.CupRange(), wall=(3, 4, 1.0, 2.0, 0.0))
+
+
+def test_train_clutter_spheres_are_small_separated_and_around_a_stretch_of_the_path():
+    """train_clutter against a brute-force NumPy check of every world: the cluster's spheres (the first
+    CUP_SLOTS slots) have radii in range, keep at least gap_m surface to surface from every other sphere of the
+    world, lie within tube_m of the path (distance to a dense polyline of it) and within half_length_m of
+    arc length of one another's centre stretch; nearly all slots are filled."""
+    clutter = qscen.CLUTTER
+    w = worlds(qscen.named_spec("train_clutter"), seed=3)
+    m = active(w)
+    c, r = np.asarray(w.centers, np.float64), np.asarray(w.radii, np.float64)
+    fractions = np.linspace(0.0, 1.0, 3001)
+    pts = path_points(w, fractions)
+    placed = m[:, : clutter.count].sum(axis=1)
+    assert placed.mean() >= 0.9 * clutter.count, placed
+    assert not m[:, clutter.count : qscen.CUP_SLOTS].any()
+    for k in range(NUM_WORLDS):
+        idx = np.flatnonzero(m[k, : clutter.count])
+        assert np.all((r[k, idx] >= clutter.radius_m[0] - 1e-5) & (r[k, idx] <= clutter.radius_m[1] + 1e-5))
+        others = np.flatnonzero(m[k])
+        gap = np.linalg.norm(c[k, idx][:, None] - c[k, others][None], axis=-1) - r[k, idx][:, None] - r[k, others][None]
+        gap[idx[:, None] == others[None]] = np.inf
+        # Clutter keeps gap_m from the spheres placed before it; the random slots (placed after) keep 5 m.
+        assert gap.min() >= clutter.gap_m - 1e-3, (k, gap.min())
+        d = np.linalg.norm(c[k, idx][:, None] - pts[k][None], axis=-1)  # (n, samples)
+        assert d.min(axis=1).max() <= clutter.tube_m + 0.05, k
+        u = fractions[d.argmin(axis=1)] * float(w.path.length[k])
+        assert u.max() - u.min() <= 2.0 * clutter.half_length_m + 1.0, (k, u)
+
+
+@pytest.mark.parametrize("clutter, message", [
+    (qscen.ClutterRange(count=qscen.CUP_SLOTS + 1), "clutter count"),
+    (qscen.ClutterRange(count=4, radius_m=(2.0, 1.0)), "clutter radius_m"),
+    (qscen.ClutterRange(count=4, tube_m=-1.0), "clutter tube_m"),
+    (qscen.ClutterRange(count=4, gap_m=float("nan")), "clutter gap_m"),
+])
+def test_bad_clutter_ranges_name_the_field(clutter, message):
+    with pytest.raises(ValueError, match=message):
+        qscen.random_spec((), clutter=clutter)
+    with pytest.raises(ValueError, match="one of a wall, a cup or clutter"):
+        qscen.random_spec((), cup=qscen.CupRange(), clutter=qscen.CLUTTER)
