@@ -1,0 +1,33 @@
+# Issue 11's ablation rows: python scripts/ablation_table.py results/issue11/ablation.yaml
+# Each recipe: its config, agent-step budget and, per training seed, the full-suite evaluation files
+# (evaluate.py --suite full --episodes 100 --seed S, S = 12345 / 31337).
+"distillation, local teacher (session 3)":
+  config: configs/distill.yaml
+  steps: 12 M
+  seeds: {1: [results/issue11/distill_full_s12345.json, results/issue11/distill_full_s31337.json]}
+"+ full teacher, cups, side bias (s4 bias)":
+  config: configs/cups.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s4/bias_full_s12345.json, results/issue11/s4/bias_full_s31337.json]}
+"+ deep cups (s5 deepfull)":
+  config: configs/deep_full.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s5/deepfull_full_s12345.json, results/issue11/s5/deepfull_full_s31337.json]}
+"deepfull, distillation weight held at 2 (s5 deepbc)":
+  config: configs/deep_bc.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s5/deepbc_full_s12345.json, results/issue11/s5/deepbc_full_s31337.json]}
+"+ DAgger label buffer (dagger, shipped recipe)":
+  config: configs/dagger.yaml
+  steps: 9 M
+  seeds:
+    1: [results/issue11/s6/dagger_full_s12345.json, results/issue11/s6/dagger_full_s31337.json]
+    2: [results/issue11/s6/dagger_s2_full_s12345.json, results/issue11/s6/dagger_s2_full_s31337.json]
+"dagger, 4x labels (s7 dagger_more)":
+  config: configs/dagger_more.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s7/dagger_more_full_s12345.json, results/issue11/s7/dagger_more_full_s31337.json]}
+"dagger, hard-example weights (s7 dagger_hard)":
+  config: configs/dagger_hard.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s7/dagger_hard_full_s12345.json, results/issue11/s7/dagger_hard_full_s31337.json]}

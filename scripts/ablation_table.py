@@ -1,0 +1,66 @@
+"""Issue 11's ablation table from evaluation JSON files (`evaluate.py --json`), as markdown.
+
+Each row is a recipe; its cells are the mean +- std over *training* seeds of the 100-episode success rate,
+each training seed's value being the mean over the evaluation seeds it was scored on. Usage:
+
+    python scripts/ablation_table.py results/issue11/ablation.yaml
+
+where the YAML maps a row label to ``{config: ..., steps: ..., seeds: {training_seed: [json, json, ...]}}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+from pathlib import Path
+
+import yaml
+
+RANDOM = ("intermediate", "proficient", "expert")
+NOVEL = ("wall_gap", "forest", "slalom")
+COLUMNS = (*RANDOM, "dead_end", *NOVEL)
+
+
+def _rates(files: list[str]) -> dict[str, float]:
+    """Success per scenario averaged over the given evaluation files (one per evaluation seed)."""
+    per: dict[str, list[float]] = {}
+    for f in files:
+        for row in json.loads(Path(f).read_text())["rows"]:
+            per.setdefault(row["scenario"], []).append(100.0 * row["success_rate"])
+    return {k: statistics.fmean(v) for k, v in per.items()}
+
+
+def _cell(values: list[float]) -> str:
+    if not values:
+        return "–"
+    if len(values) == 1:
+        return f"{values[0]:.1f}"
+    return f"{statistics.fmean(values):.1f} ± {statistics.stdev(values):.1f}"
+
+
+def table(spec: dict) -> str:
+    head = ["recipe", "config", "agent steps", "training seeds", *COLUMNS, "mean random", "mean novel"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for label, row in spec.items():
+        seeds = [_rates(files) for files in row["seeds"].values()]
+        cells = [_cell([s[c] for s in seeds if c in s]) for c in COLUMNS]
+        rand = [statistics.fmean(s[c] for c in RANDOM) for s in seeds if all(c in s for c in RANDOM)]
+        nov = [statistics.fmean(s[c] for c in NOVEL) for s in seeds if all(c in s for c in NOVEL)]
+        evals = {len(files) for files in row["seeds"].values()}
+        seed_txt = f"{len(seeds)} ({', '.join(str(k) for k in row['seeds'])}; {'/'.join(map(str, evals))} eval seeds)"
+        lines.append("| " + " | ".join(
+            [label, f"`{row['config']}`", str(row["steps"]), seed_txt, *cells, _cell(rand), _cell(nov)]
+        ) + " |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("spec", help="YAML: row label -> {config, steps, seeds: {training seed: [eval JSON files]}}")
+    args = p.parse_args()
+    print(table(yaml.safe_load(Path(args.spec).read_text())))
+
+
+if __name__ == "__main__":
+    main()
