@@ -80,7 +80,7 @@ class TrainConfig:
     bc_buffer: int = 0  # DAgger's aggregated dataset: labelled samples kept from earlier updates (0: off)
     bc_buffer_batch: int = 256  # samples of that buffer added to every minibatch's distillation term
     bc_hard_weight: float = 0.0  # hard-example weight beta: sample i counts 1 + beta e_i / e_mean (0: plain mean)
-    bc_teacher: str = "local"  # planner preset of the teacher (quadjax.planner.TEACHERS): "local", "full" or "visible"
+    bc_teacher: str = "local"  # planner preset of the teacher: a quadjax.planner.TEACHERS key
 
     # --- observation normalisation (not in the thesis; statistics live in the train state/checkpoint) ---
     obs_norm: str = "nav"  # "none", "nav" (navigation values only) or "all" (also the LiDAR image)

@@ -238,12 +238,16 @@ DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 #: "local" -- 15 m horizon, +-10 m, the 6 nearest spheres, no side bias: about a quarter of the default's
 #: cost; the teacher of the shipped policy (97 % on expert in 30 episodes, dead-end 0 %);
 #: "full" -- the evaluation planner `DEFAULT` (dead-end 100 %);
-#: "visible" -- `DEFAULT` around only the spheres the current scan hits (`PlannerParams.visible_only`).
+#: "visible" -- `DEFAULT` around only the spheres the current scan hits (`PlannerParams.visible_only`);
+#: "far" -- `DEFAULT` with a 25 m horizon, the LiDAR's range: a closed obstacle (the dead-end's shell, a deep
+#: cup) enters the plan when its bottom comes into the scan's range, 5 m earlier than with 20 m, so the detour
+#: starts where the student can first see why.
 VISIBLE = PlannerParams(horizon_m=20.0, max_spheres=128, visible_only=True)
 TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
     "full": DEFAULT,
     "visible": VISIBLE,
+    "far": PlannerParams(horizon_m=25.0, max_spheres=128),
 }
 TEACHER = TEACHERS["local"]
 

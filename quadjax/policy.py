@@ -28,7 +28,7 @@ THESIS_RESULTS: dict[str, dict[str, float | None]] = {
 
 
 #: ``--policy`` names that are not files: the baselines and the privileged upper bound.
-NAMED_POLICIES = ("zero", "controller", "reactive", "planner", "planner-visible")
+NAMED_POLICIES = ("zero", "controller", "reactive", "planner", "planner-visible", "planner-far", "planner-local")
 
 
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
@@ -48,6 +48,10 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
         from quadjax.planner import VISIBLE, make_planner_policy
 
         return "planner (privileged, only the spheres the scan hits)", make_planner_policy(VISIBLE)
+    if spec in ("planner-far", "planner-local"):  # the other distillation teachers (`quadjax.planner.TEACHERS`)
+        from quadjax.planner import TEACHERS, make_planner_policy
+
+        return f"planner (teacher preset {spec[8:]!r})", make_planner_policy(TEACHERS[spec[8:]])
     path = DEFAULT_POLICY if spec is None else Path(spec)
     if not path.exists():
         if spec is None:
