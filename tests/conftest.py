@@ -17,8 +17,9 @@ REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
 # depends on a checkout layout).
 SPEC_VECTORS = REPO_ROOT / "tests" / "data" / "vectors"
 
-# Persistent compilation cache: a second run of the suite skips most XLA compilation.
-jax.config.update("jax_compilation_cache_dir", str(REPO_ROOT / ".jax_cache"))
+# Persistent compilation cache: a second run of the suite skips most XLA compilation. $QUADJAX_JAX_CACHE (what
+# train.py and evaluate.py read too) points it elsewhere, e.g. at an empty directory to time a fresh clone.
+jax.config.update("jax_compilation_cache_dir", os.environ.get("QUADJAX_JAX_CACHE") or str(REPO_ROOT / ".jax_cache"))
 jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
@@ -68,3 +69,16 @@ def qpmi_vectors() -> dict:
 @pytest.fixture(scope="session")
 def controller_vectors() -> dict:
     return load_vectors("controller.json")
+
+
+@pytest.fixture(scope="session")
+def smoke_run(tmp_path_factory) -> pathlib.Path:
+    """One ``train.py --config configs/smoke.yaml --logger tensorboard`` run (3 updates), trained once per session
+    and shared, read-only, by the tests that need a freshly trained run directory: test_export (ONNX / NumPy
+    export, TensorBoard events against metrics.jsonl) and test_train (the run directory train.py writes, the
+    reference of the bit-identical resume)."""
+    from train_support import SMOKE, train_script
+
+    run = tmp_path_factory.mktemp("smoke") / "smoke"
+    assert train_script.main(["--config", str(SMOKE), "--logger", "tensorboard", "--out", str(run)]) == 0
+    return run

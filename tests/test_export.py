@@ -1,8 +1,9 @@
 """The ways out of the simulator (issue 15): ONNX and NumPy export of the actor, TensorBoard logging.
 
 The exported actors are checked against the JAX policy itself (`quadjax.ppo.make_policy_apply`) on
-observations recorded in real episodes, for the shipped policy, a freshly trained smoke run and a
-non-default architecture; the TensorBoard event files are parsed back and compared with metrics.jsonl.
+observations recorded in real episodes, for the shipped policy, a freshly trained smoke run (conftest's
+session-wide ``smoke_run``, also logged to TensorBoard) and a non-default architecture; the TensorBoard
+event files are parsed back and compared with metrics.jsonl.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 import onnxruntime as ort
 import pytest
-from train_support import SMOKE, train_script
+from train_support import SMOKE
 
 import quadjax.env as qenv
 from quadjax import checkpoint as ckpt
@@ -29,14 +30,6 @@ from quadjax.tensorboard import TensorBoardLogger, read_scalars
 from quadjax.training import read_metrics
 
 ATOL = 1e-5
-
-
-@pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory):
-    """A freshly trained smoke run (3 updates), logged to TensorBoard as well."""
-    run = tmp_path_factory.mktemp("export") / "smoke"
-    assert train_script.main(["--config", str(SMOKE), "--logger", "tensorboard", "--out", str(run)]) == 0
-    return run
 
 
 @pytest.fixture(scope="module")

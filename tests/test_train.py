@@ -209,9 +209,10 @@ def test_atomic_write_keeps_the_old_file_when_interrupted(tmp_path, monkeypatch)
 # ---------------------------------------------------------------------------------------------------------
 # train.py
 # ---------------------------------------------------------------------------------------------------------
-def test_train_py_writes_a_run_and_resumes_bit_identically(tmp_path, capsys):
-    full, part = tmp_path / "full", tmp_path / "part"
-    assert train_script.main(["--config", str(SMOKE), "--out", str(full)]) == 0
+def test_train_py_writes_a_run_and_resumes_bit_identically(smoke_run, tmp_path, capsys):
+    """``full`` is conftest's session-wide smoke run (``train.py --config configs/smoke.yaml``, TensorBoard
+    logging too, which writes nothing into metrics.jsonl or the checkpoint), shared with test_export."""
+    full, part = smoke_run, tmp_path / "part"
     for name in ("config.yaml", "metrics.jsonl", "checkpoint.msgpack", "policy.msgpack", "learning_curve.png"):
         assert (full / name).exists(), name
     assert (full / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -327,7 +328,8 @@ def test_training_library_calls_every_callback(tmp_path):
         on_evaluation=lambda update, seed, res: seen["evaluation"].append((update, seed, res)),
         on_checkpoint=lambda update, paths: seen["checkpoint"].append((update, [p.name for p in paths])),
     )
-    config = load_yaml(SMOKE).replace(total_steps=2048, eval_every=2, eval_episodes=2)
+    # 8 evaluation episodes: the evaluator program of the learning test below (same network, worlds are data)
+    config = load_yaml(SMOKE).replace(total_steps=2048, eval_every=2, eval_episodes=8)
     run = tmp_path / "lib"
     assert training.train(config, run, callbacks=callbacks) == 0
     rows = training.read_metrics(run)
