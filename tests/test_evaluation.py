@@ -12,7 +12,16 @@ from quadjax import evaluation as qeval
 
 BEGINNER = qenv.make("beginner")
 NUM_EPISODES = 16  # the 100-episode figure of the issue is `test_zero_action_beginner_100_episodes` (slow)
-run_beginner = qeval.make_episode_runner(BEGINNER, qeval.zero_policy, NUM_EPISODES)
+# Flown 4 at a time: the controller-alone runner of 4 episodes at obstacle capacity 16 is also the program of
+# test_regression, test_baselines and test_evaluate_cli (worlds are data), so it compiles once per session.
+BATCH = 4
+_run_batch = qeval.make_episode_runner(BEGINNER, qeval.zero_policy, BATCH)
+
+
+def run_beginner(key, params) -> dict[str, np.ndarray]:
+    """Outcomes of NUM_EPISODES episodes, NUM_EPISODES // BATCH calls of the 4-episode runner."""
+    parts = [jax.device_get(_run_batch(k, params)) for k in jax.random.split(key, NUM_EPISODES // BATCH)]
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
 # --------------------------------------------------------------------------------------------------------
