@@ -206,8 +206,9 @@ def test_perturbations_off_change_nothing_and_none_is_the_default():
     assert qenv.make_params("intermediate").perturb is None
     state0, out = _rollout(_params(), jax.random.PRNGKey(6))
     plain = qenv.make(WORLD)
-    obs, state = jax.vmap(plain.reset_env, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(6), N_ENVS),
-                                                               plain.default_params)
+    # jitted: one small program instead of the reset's few hundred operations dispatched (and compiled) one by one
+    obs, state = jax.jit(jax.vmap(plain.reset_env, in_axes=(0, None)))(
+        jax.random.split(jax.random.PRNGKey(6), N_ENVS), plain.default_params)
     np.testing.assert_array_equal(np.asarray(state.quad), np.asarray(state0.quad))  # the same worlds and starts
     # the scan goes through the noise path (zero noise): the same to float32 rounding
     np.testing.assert_allclose(np.asarray(state.lidar), np.asarray(state0.lidar), atol=1e-6)

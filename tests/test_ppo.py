@@ -386,7 +386,14 @@ def test_aggregated_label_buffer_keeps_earlier_labels_paired_with_their_observat
         return -states.target
 
     trainer = ppo.make_trainer(config, env=ConstantRewardEnv(episode_length=8), teacher=teacher)
-    runner, metrics = jax.jit(trainer.train)(ppo.seed_key(0))
+    # 40 updates one compiled update at a time (bit-identical to `train`, test_chunked_updates_...), so that the
+    # 41st below reuses the program instead of compiling the update a second time
+    runner = jax.jit(trainer.init)(ppo.seed_key(0))
+    chunks = []
+    for _ in range(40):
+        runner, m = trainer.run_updates(runner, 1)
+        chunks.append(m)
+    metrics = {k: np.concatenate([np.asarray(c[k]) for c in chunks]) for k in chunks[0]}
     buffer = runner.bc_buffer
     assert int(buffer.count) == 40 * 16
     np.testing.assert_allclose(np.asarray(buffer.label), -np.asarray(buffer.obs["nav"][:, :2]), atol=1e-6)
@@ -395,7 +402,7 @@ def test_aggregated_label_buffer_keeps_earlier_labels_paired_with_their_observat
     bc = np.asarray(metrics["loss_bc"])
     assert np.all(np.isfinite(bc)) and bc[-5:].mean() < 0.2 * bc[:3].mean(), bc
     # the ring's slots: update u wrote slots (16 u .. 16 u + 15) mod 48; the last update (u = 39) wrote 0..15
-    one_more, _ = jax.jit(trainer.update)(runner, trainer.env_params)
+    one_more, _ = trainer.run_updates(runner, 1)
     changed = np.any(np.asarray(one_more.bc_buffer.label) != np.asarray(buffer.label), axis=-1)
     assert not changed[:16].any() and changed[16:32].all() and not changed[32:].any()
     # without the buffer: bit-identical to the same config before the buffer existed (the regression test
