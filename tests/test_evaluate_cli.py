@@ -29,23 +29,21 @@ def world_file(tmp_path_factory) -> Path:
 
 
 def test_custom_suite_writes_json_table_and_figures(world_file, tmp_path, capsys):
-    """4 episodes: the controller-alone episode runner of 4 episodes at obstacle capacity 16 is the program of
-    test_regression, test_baselines and test_evaluation too (worlds are data), compiled once per session."""
     out = tmp_path / "r.json"
     figs = tmp_path / "figs"
     rc = evaluate.main(
-        ["--suite", "custom", "--scenario-file", str(world_file), "--policy", "zero", "--episodes", "4",
+        ["--suite", "custom", "--scenario-file", str(world_file), "--policy", "zero", "--episodes", "3",
          "--json", str(out), "--plots", str(figs)]
     )
     assert rc == 0
     printed = capsys.readouterr().out
-    assert "| short | 4 |" in printed and "success" in printed
+    assert "| short | 3 |" in printed and "success" in printed
     data = json.loads(out.read_text())
     assert data["policy"].startswith("controller")
     (row,) = data["rows"]
     for k in ("scenario", "episodes", "success_rate", "collision_rate", "timeout_rate", "progression", "ape_m"):
         assert k in row
-    assert row["episodes"] == 4 and row["scenario"] == "short"
+    assert row["episodes"] == 3 and row["scenario"] == "short"
     # The controller flies this straight world without touching the sphere 9 m off the path.
     assert row["success_rate"] == 1.0 and row["collision_rate"] == 0.0
     assert 0.0 <= row["ape_m"] < 0.5 and row["progression"] > 0.9

@@ -13,7 +13,7 @@ from quadjax import evaluation as qeval
 BEGINNER = qenv.make("beginner")
 NUM_EPISODES = 16  # the 100-episode figure of the issue is `test_zero_action_beginner_100_episodes` (slow)
 # Flown 4 at a time: the controller-alone runner of 4 episodes at obstacle capacity 16 is also the program of
-# test_regression, test_baselines and test_evaluate_cli (worlds are data), so it compiles once per session.
+# test_regression and test_baselines (worlds are data), so it compiles once per session.
 BATCH = 4
 _run_batch = qeval.make_episode_runner(BEGINNER, qeval.zero_policy, BATCH)
 
