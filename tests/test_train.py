@@ -345,12 +345,15 @@ def test_training_library_calls_every_callback(tmp_path):
 def test_default_config_is_the_recipe_of_the_shipped_policy():
     """`python train.py` trains what is shipped: configs/default.yaml equals the shipped run's config (up to the
     fields that do not change the computation), and its teacher preset exists in the planner."""
-    from quadjax.planner import TEACHERS
+    from quadjax.planner import DEFAULT, TEACHERS
 
     shipped = load_yaml(REPO / "quadjax" / "policies" / "default" / "config.yaml")
     default = load_yaml(REPO / "configs" / "default.yaml")
     same = {f: getattr(shipped, f) for f in ("checkpoint_every", "eval_every", "eval_episodes", "updates_per_chunk")}
     assert default.replace(**same) == shipped
-    assert set(TEACHERS) == {"local", "full", "visible"} and default.bc_teacher in TEACHERS
+    assert set(TEACHERS) == {"local", "full", "visible", "far"} and default.bc_teacher in TEACHERS
+    assert TEACHERS["far"] == DEFAULT.replace(horizon_m=25.0)  # the evaluation planner, LiDAR-range horizon
+    for file in sorted((REPO / "configs").glob("*.yaml")):  # every recipe names a teacher that exists
+        assert load_yaml(file).bc_teacher in TEACHERS, file.name
     with pytest.raises(ConfigError, match="bc_teacher"):
         from_dict({"bc_teacher": "oracle"})
