@@ -1,6 +1,11 @@
 # Issue 11's ablation rows: python scripts/ablation_table.py results/issue11/ablation.yaml
 # Each recipe: its config, agent-step budget and, per training seed, the full-suite evaluation files
 # (evaluate.py --suite full --episodes 100 --seed S, S = 12345 / 31337).
+"PPO only (the policy shipped before session 3)":
+  config: configs/best.yaml
+  steps: 14 M
+  # one evaluation seed, the standard and unseen rows and the novel rows from two files (rows are disjoint)
+  seeds: {1: [results/shipped_all.json, results/issue11/ppo_shipped_novel_s12345.json]}
 "distillation, local teacher (session 3)":
   config: configs/distill.yaml
   steps: 12 M
@@ -23,6 +28,7 @@
   seeds:
     1: [results/issue11/s6/dagger_full_s12345.json, results/issue11/s6/dagger_full_s31337.json]
     2: [results/issue11/s6/dagger_s2_full_s12345.json, results/issue11/s6/dagger_s2_full_s31337.json]
+    3: [results/issue11/s8/dagger_s3_full_s12345.json, results/issue11/s8/dagger_s3_full_s31337.json]
 "dagger, 4x labels (s7 dagger_more)":
   config: configs/dagger_more.yaml
   steps: 9 M
@@ -31,3 +37,7 @@
   config: configs/dagger_hard.yaml
   steps: 9 M
   seeds: {1: [results/issue11/s7/dagger_hard_full_s12345.json, results/issue11/s7/dagger_hard_full_s31337.json]}
+"dagger, distillation off for the last 40 % (s8 ppo_tail)":
+  config: configs/dagger_ppo_tail.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s8/ppo_tail_sub_s12345.json]}
