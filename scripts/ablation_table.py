@@ -48,7 +48,8 @@ def table(spec: dict) -> str:
         rand = [statistics.fmean(s[c] for c in RANDOM) for s in seeds if all(c in s for c in RANDOM)]
         nov = [statistics.fmean(s[c] for c in NOVEL) for s in seeds if all(c in s for c in NOVEL)]
         evals = {len({json.loads(Path(f).read_text())["seed"] for f in files}) for files in row["seeds"].values()}
-        seed_txt = f"{len(seeds)} ({', '.join(str(k) for k in row['seeds'])}; {'/'.join(map(str, sorted(evals)))} eval seed(s))"
+        names = ", ".join(str(k) for k in row["seeds"])
+        seed_txt = f"{len(seeds)} ({names}; {'/'.join(map(str, sorted(evals)))} eval seed(s))"
         lines.append("| " + " | ".join(
             [label, f"`{row['config']}`", str(row["steps"]), seed_txt, *cells, _cell(rand), _cell(nov)]
         ) + " |")
