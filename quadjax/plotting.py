@@ -147,15 +147,20 @@ def scenario_figures(
 
 
 def flight_animation(
-    env: QuadEnv, policy: PolicyFn, out_dir: Path, seed: int = 0, frames: int = 60, name: str | None = None
+    env: QuadEnv, policy: PolicyFn, out_dir: Path, seed: int = 0, frames: int = 60, name: str | None = None,
+    episodes: int = 5,
 ) -> Path:
-    """Animated GIF of one flight: top-down view (left) and the LiDAR closeness image (right)."""
+    """Animated GIF of one flight: top-down view (left) and the LiDAR closeness image (right).
+
+    The flight is episode 0 of a batch of ``episodes`` (the same episode for any batch size: keys are split
+    prefix-stably), so with the default 5 it is the rollout program `scenario_figures` compiles, not another.
+    """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     name = name or (env.scenario_names[0] if env.scenario_names else "flight")
-    traj = jax.device_get(rollout(env, policy, jax.random.PRNGKey(seed), 1, _max_steps(env)))
+    traj = jax.device_get(rollout(env, policy, jax.random.PRNGKey(seed), episodes, _max_steps(env)))
     pos, outcome = _episode(traj, 0)
     steps = len(pos) - 1
     idx = np.unique(np.linspace(0, max(steps - 1, 0), frames).astype(int))
