@@ -113,12 +113,18 @@ def test_planner_breaks_symmetry_to_the_same_side():
 
 
 def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
-    """Closed loop through the env's controller and action space: the sphere covers the path."""
+    """Closed loop through the env's controller and action space: the sphere covers the path.
+
+    No start noise and no perturbation: every episode of this world starts in the same state and flies the
+    same deterministic closed loop, so the planner flies one (its episodes are this one repeated); the
+    controller alone flies 4, the 4-episode controller runner of test_regression / test_evaluation."""
     env = qenv.make(_one_sphere_world(), max_sim_steps=6000)
     runs = {}
-    for name, pol in (("planner", planner.make_planner_policy(planner.TEACHER)), ("zero", zero_policy)):
-        runner = make_episode_runner(env, pol, 4)
+    for name, pol, episodes in (("planner", planner.make_planner_policy(planner.TEACHER), 1),
+                                ("zero", zero_policy, 4)):
+        runner = make_episode_runner(env, pol, episodes)
         runs[name] = summarize(jax.device_get(runner(jax.random.PRNGKey(0), env.default_params)), name)
+        assert runs[name]["episodes"] == episodes
     assert runs["zero"]["collision_rate"] == 1.0
     assert runs["planner"]["success_rate"] == 1.0, runs["planner"]
 
