@@ -36,8 +36,9 @@ class ScaledTrainer:
     """`quadjax.ppo.Trainer` run for ``num_seeds`` seeds (vmapped when > 1) on a device mesh.
 
     ``init()`` builds the (sharded) runner state; ``compile_updates(runner, n)`` compiles ``n`` updates as
-    one program ``fn(runner) -> (runner, metrics)``; metrics then have shape ``(num_seeds, n)`` (``(n,)``
-    for one seed). With one seed the runner state is exactly `Trainer`'s (checkpoints interchange).
+    one program ``fn(runner, env_params=None) -> (runner, metrics)`` (default: the trainer's environment
+    parameters); metrics then have shape ``(num_seeds, n)`` (``(n,)`` for one seed). With one seed the runner
+    state is exactly `Trainer`'s (checkpoints interchange).
     """
 
     def __init__(self, trainer: ppo.Trainer, num_seeds: int = 1, mesh: Mesh | None = None):
@@ -110,8 +111,13 @@ class ScaledTrainer:
             .lower(runner, self.env_params)
             .compile()
         )
-        env_params = self.env_params
-        return lambda r: compiled(r, env_params)
+        default = self.env_params
+
+        def fn(r: ppo.RunnerState, env_params: Any = None):
+            # other environment parameters of the same shapes (another world) are data of the same program
+            return compiled(r, default if env_params is None else self.put_replicated(env_params))
+
+        return fn
 
     def seed_slice(self, tree: Any, i: int) -> Any:
         """Seed ``i`` of a (host) tree with a leading seed axis (the tree itself for one seed)."""

@@ -21,7 +21,7 @@ import yaml
 from train_support import REPO, SMOKE, train_script
 
 from quadjax import checkpoint as ckpt
-from quadjax import ppo, training
+from quadjax import ppo, scaling, training
 from quadjax.config import ConfigError, TrainConfig, from_dict, load_yaml, parse_train_args, to_dict
 from quadjax.evaluation import make_policy_evaluator
 from quadjax.normalization import normalize_obs
@@ -121,6 +121,27 @@ def test_environment_options_are_checked_before_compiling(tmp_path, capsys):
 # ---------------------------------------------------------------------------------------------------------
 # the real training program (smoke config), compiled once
 # ---------------------------------------------------------------------------------------------------------
+class _OneUpdate:
+    """``run_updates(runner, 1, env_params=None)`` of a trainer through train.py's own program: one update of
+    `scaling.ScaledTrainer` (one seed, the default mesh), compiled on first use. It computes what
+    `Trainer.run_updates` does (train.py's runs are the reference of the bit-identical resume below) and is the
+    program the session's smoke run compiled already (persistent cache), so the tests do not compile a second,
+    unsharded update program. Other environment parameters (another world) are data of the same program."""
+
+    def __init__(self, trainer):
+        self.scaled = scaling.ScaledTrainer(trainer, 1, scaling.make_mesh())
+        self.compiled = None
+
+    def run_updates(self, runner, n, env_params=None):
+        assert n == 1, "the tests run one update per call (train.py's updates_per_chunk)"
+        runner = self.scaled.put_runner(runner)
+        if self.compiled is None:
+            self.compiled = self.scaled.compile_updates(runner, 1)
+        # as host arrays: uncommitted, like what `Trainer.run_updates` returns, so the evaluator of the learning
+        # test sees the same argument shardings before and after training and is not compiled a second time
+        return jax.device_get(self.compiled(runner, env_params))
+
+
 @pytest.fixture(scope="module")
 def smoke():
     config = load_yaml(SMOKE)
@@ -131,7 +152,7 @@ def smoke():
         return jitted_init(key, trainer.env_params if env_params is None else env_params)
 
     runner = init(ppo.seed_key(config.seed))
-    return config, trainer, init, runner
+    return config, trainer._replace(run_updates=_OneUpdate(trainer).run_updates), init, runner
 
 
 def test_same_seed_gives_bit_identical_training(smoke):
