@@ -41,3 +41,9 @@
   config: configs/dagger_ppo_tail.yaml
   steps: 9 M
   seeds: {1: [results/issue11/s8/ppo_tail_sub_s12345.json]}
+"dagger + train_clutter worlds (s8 dagger_clutter)":
+  config: configs/dagger_clutter.yaml
+  steps: 9 M
+  seeds:
+    1: [results/issue11/s8/clutter_s1_sub_s12345.json, results/issue11/s8/clutter_s1_sub_s31337.json]
+    2: [results/issue11/s8/clutter_s2_sub_s12345.json, results/issue11/s8/clutter_s2_sub_s31337.json]
