@@ -6,6 +6,8 @@
 # (docs/figures/dead_end_lateral_ppo.png). As a policy the far planner passes dead_end 10/10 and proficient and
 # expert 30/30 each (seed 12345; results/issue11/s8/planner_far_pe_s12345_30ep.*). One change against
 # dagger.yaml (bc_teacher full -> far).
+# Result (session 8, 1 training seed, S = 12345 / 31337): random worlds 98.3 %, dead-end 0 / 0 %, wall_gap
+# 70 / 66 %, forest 61 / 68 %: the student's onset did not move (docs/figures/dead_end_lateral_far.png). Not shipped.
 seed: 1
 total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
 scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}

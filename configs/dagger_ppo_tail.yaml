@@ -5,6 +5,8 @@
 # results/shipped_all.json, results/best_budget_all.json) while every distilled student scores 0 %: the
 # planner's tight corridors are what the students copy, and PPO's own wider detours are what the dead end
 # needs. One change against dagger.yaml (bc_coef_final 0.5 -> 0, bc_anneal_fraction 1.0 -> 0.6).
+# Result (session 8, 1 training seed, S = 12345): expert 81, wall_gap 18, forest 89 %, dead-end 0 %; APE doubles.
+# Not shipped.
 seed: 1
 total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
 scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}
