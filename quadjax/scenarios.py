@@ -489,6 +489,22 @@ def stack_specs(specs: Sequence[ScenarioSpec]) -> ScenarioSpec:
 # --------------------------------------------------------------------------------------------------------
 # Generating worlds (jittable)
 # --------------------------------------------------------------------------------------------------------
+def _place_first_fit(cand, r, end, centers, radii, mask, slot, active, gap_m):
+    """Write into ``slot`` the first candidate sphere (cand[j], r[j]) that stays farther than r + 5 m from the
+    path's end and than ``gap_m`` (surface to surface) from every sphere already placed; where none fits, or the
+    slot is not ``active``, the slot is left as it was (rejection sampling with a fixed number of tries)."""
+    ok_end = jnp.linalg.norm(cand - end, axis=-1) > r + 5.0
+    dist = jnp.linalg.norm(cand[:, None, :] - centers[None, :, :], axis=-1)
+    ok_other = jnp.all((dist > r[:, None] + radii[None, :] + gap_m) | ~mask[None, :], axis=-1)
+    ok = ok_end & ok_other
+    j = jnp.argmax(ok)
+    placed = active & ok[j]
+    centers = centers.at[slot].set(jnp.where(placed, cand[j], centers[slot]))
+    radii = radii.at[slot].set(jnp.where(placed, r[j], radii[slot]))
+    mask = mask.at[slot].set(placed | mask[slot])
+    return centers, radii, mask
+
+
 def _place_random_obstacles(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     """Place the random slots one after another; a candidate is rejected if it comes within r + 5 m of the
     path's end or within r1 + r2 + 5 m of another obstacle; after PLACEMENT_TRIES rejections it is dropped."""
@@ -506,17 +522,7 @@ def _place_random_obstacles(key, spec: ScenarioSpec, path: qpath.Path, centers, 
         unit = jax.random.uniform(ko, (PLACEMENT_TRIES, 3), minval=-1.0, maxval=1.0)
         base = jax.vmap(lambda s: qpath.evaluate(path, s)[0])(u)
         cand = base + jnp.where(spec.slot_offset[i], unit * (r + 10.0)[:, None], 0.0)
-        ok_end = jnp.linalg.norm(cand - end, axis=-1) > r + 5.0
-        dist = jnp.linalg.norm(cand[:, None, :] - centers[None, :, :], axis=-1)
-        ok_other = jnp.all((dist > r[:, None] + radii[None, :] + 5.0) | ~mask[None, :], axis=-1)
-        ok = ok_end & ok_other
-        j = jnp.argmax(ok)
-        placed = spec.slot_active[i] & ok[j]
-        slot = first_slot + i
-        centers = centers.at[slot].set(jnp.where(placed, cand[j], centers[slot]))
-        radii = radii.at[slot].set(jnp.where(placed, r[j], radii[slot]))
-        mask = mask.at[slot].set(placed | mask[slot])
-        return (centers, radii, mask), None
+        return _place_first_fit(cand, r, end, centers, radii, mask, first_slot + i, spec.slot_active[i], 5.0), None
 
     keys = jax.random.split(key, RANDOM_SLOTS)
     (centers, radii, mask), _ = jax.lax.scan(place, (centers, radii, mask), (jnp.arange(RANDOM_SLOTS), keys))
@@ -642,16 +648,7 @@ def _place_clutter(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, ma
         psi = jax.random.uniform(kpsi, (PLACEMENT_TRIES,), maxval=2.0 * jnp.pi)
         base, _, nrm, bin_ = jax.vmap(lambda s: qpath.frame(path, s))(u)
         cand = base + rho[:, None] * (jnp.cos(psi)[:, None] * nrm + jnp.sin(psi)[:, None] * bin_)
-        ok_end = jnp.linalg.norm(cand - end, axis=-1) > r + 5.0
-        dist = jnp.linalg.norm(cand[:, None, :] - centers[None, :, :], axis=-1)
-        ok_other = jnp.all((dist > r[:, None] + radii[None, :] + gap) | ~mask[None, :], axis=-1)
-        ok = ok_end & ok_other
-        j = jnp.argmax(ok)
-        placed = (i < spec.clutter_count) & ok[j]
-        centers = centers.at[i].set(jnp.where(placed, cand[j], centers[i]))
-        radii = radii.at[i].set(jnp.where(placed, r[j], radii[i]))
-        mask = mask.at[i].set(placed | mask[i])
-        return (centers, radii, mask), None
+        return _place_first_fit(cand, r, end, centers, radii, mask, i, i < spec.clutter_count, gap), None
 
     keys = jax.random.split(k_slots, k)
     (centers, radii, mask), _ = jax.lax.scan(place, (centers, radii, mask), (jnp.arange(k), keys))
