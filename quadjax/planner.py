@@ -247,7 +247,7 @@ TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
     "full": DEFAULT,
     "visible": VISIBLE,
-    "far": PlannerParams(horizon_m=25.0, max_spheres=128),
+    "far": DEFAULT.replace(horizon_m=25.0),
 }
 TEACHER = TEACHERS["local"]
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from quadjax.evaluation import PolicyFn, zero_policy
+from quadjax.planner import TEACHERS
 
 PACKAGE_POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
@@ -27,8 +28,10 @@ THESIS_RESULTS: dict[str, dict[str, float | None]] = {
 }
 
 
-#: ``--policy`` names that are not files: the baselines and the privileged upper bound.
-NAMED_POLICIES = ("zero", "controller", "reactive", "planner", "planner-visible", "planner-far", "planner-local")
+#: ``--policy`` names that are not files: the baselines, the privileged upper bound ("planner", the "full"
+#: teacher) and ``planner-<preset>`` for the other distillation teachers of `quadjax.planner.TEACHERS`.
+PLANNER_PRESETS = {f"planner-{name}": name for name in TEACHERS if name != "full"}
+NAMED_POLICIES = ("zero", "controller", "reactive", "planner", *PLANNER_PRESETS)
 
 
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
@@ -44,14 +47,12 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
         from quadjax.planner import make_planner_policy
 
         return "planner (privileged, knows the spheres)", make_planner_policy()
-    if spec == "planner-visible":
-        from quadjax.planner import VISIBLE, make_planner_policy
+    if spec in PLANNER_PRESETS:
+        from quadjax.planner import make_planner_policy
 
-        return "planner (privileged, only the spheres the scan hits)", make_planner_policy(VISIBLE)
-    if spec in ("planner-far", "planner-local"):  # the other distillation teachers (`quadjax.planner.TEACHERS`)
-        from quadjax.planner import TEACHERS, make_planner_policy
-
-        return f"planner (teacher preset {spec[8:]!r})", make_planner_policy(TEACHERS[spec[8:]])
+        preset = PLANNER_PRESETS[spec]
+        what = "only the spheres the scan hits" if preset == "visible" else f"teacher preset {preset!r}"
+        return f"planner (privileged, {what})", make_planner_policy(TEACHERS[preset])
     path = DEFAULT_POLICY if spec is None else Path(spec)
     if not path.exists():
         if spec is None:

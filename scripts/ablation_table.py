@@ -22,13 +22,16 @@ NOVEL = ("wall_gap", "forest", "slalom")
 COLUMNS = (*RANDOM, "dead_end", *NOVEL)
 
 
-def _rates(files: list[str]) -> dict[str, float]:
-    """Success per scenario averaged over the given evaluation files (one per evaluation seed)."""
+def _rates(files: list[str]) -> tuple[dict[str, float], int]:
+    """Success per scenario averaged over the given evaluation files, and how many evaluation seeds they hold."""
     per: dict[str, list[float]] = {}
+    seeds = set()
     for f in files:
-        for row in json.loads(Path(f).read_text())["rows"]:
+        result = json.loads(Path(f).read_text())
+        seeds.add(result["seed"])
+        for row in result["rows"]:
             per.setdefault(row["scenario"], []).append(100.0 * row["success_rate"])
-    return {k: statistics.fmean(v) for k, v in per.items()}
+    return {k: statistics.fmean(v) for k, v in per.items()}, len(seeds)
 
 
 def _cell(values: list[float]) -> str:
@@ -43,11 +46,12 @@ def table(spec: dict) -> str:
     head = ["recipe", "config", "agent steps", "training seeds", *COLUMNS, "mean random", "mean novel"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for label, row in spec.items():
-        seeds = [_rates(files) for files in row["seeds"].values()]
+        scored = [_rates(files) for files in row["seeds"].values()]
+        seeds = [rates for rates, _ in scored]
+        evals = {n for _, n in scored}
         cells = [_cell([s[c] for s in seeds if c in s]) for c in COLUMNS]
         rand = [statistics.fmean(s[c] for c in RANDOM) for s in seeds if all(c in s for c in RANDOM)]
         nov = [statistics.fmean(s[c] for c in NOVEL) for s in seeds if all(c in s for c in NOVEL)]
-        evals = {len({json.loads(Path(f).read_text())["seed"] for f in files}) for files in row["seeds"].values()}
         names = ", ".join(str(k) for k in row["seeds"])
         seed_txt = f"{len(seeds)} ({names}; {'/'.join(map(str, sorted(evals)))} eval seed(s))"
         lines.append("| " + " | ".join(
