@@ -59,6 +59,9 @@ class PlannerParams:
     # Plan around only the spheres the current LiDAR scan hits (`quadjax.lidar.visible_spheres`): a teacher
     # whose labels are a function of what the student observes (no spheres between rays or behind others).
     visible_only: bool = struct.field(pytree_node=False, default=False)
+    # Where the plan has no free corridor (bottleneck < 0: a state the student reached and the plan would not
+    # have), replan letting the corridor move up to this many cells sideways per slice (0: no replan).
+    escape_shift_cells: int = struct.field(pytree_node=False, default=0)
 
     @property
     def num_cells(self) -> int:
@@ -78,6 +81,7 @@ class PlannerParams:
         check_range(o, "clearance_cap_m", self.clearance_cap_m, 0.0, 100.0, low_inclusive=False)
         check_range(o, "tie_break_per_m", self.tie_break_per_m, 0.0, 1.0)
         check_range(o, "side_bias_per_m", self.side_bias_per_m, 0.0, 1.0)
+        check_range(o, "escape_shift_cells", self.escape_shift_cells, 0, 5)
         return self
 
 
@@ -145,6 +149,50 @@ def maxpool3(x: jax.Array) -> jax.Array:
     return jnp.maximum(jnp.maximum(p[..., :-2], p[..., 1:-1]), p[..., 2:])
 
 
+def maxpool(x: jax.Array, shift: int) -> jax.Array:
+    """(2 shift + 1)^2 max-pool with 'same' padding over the last two axes (`maxpool3` for shift 1)."""
+    if shift == 1:
+        return maxpool3(x)
+    w = 2 * shift + 1
+    n0, n1 = x.shape[-2], x.shape[-1]
+    p = jnp.pad(x, [(0, 0)] * (x.ndim - 2) + [(shift, shift), (0, 0)], constant_values=NEG)
+    x = jnp.max(jnp.stack([p[..., k:k + n0, :] for k in range(w)]), axis=0)
+    p = jnp.pad(x, [(0, 0)] * (x.ndim - 1) + [(shift, shift)], constant_values=NEG)
+    return jnp.max(jnp.stack([p[..., k:k + n1] for k in range(w)]), axis=0)
+
+
+def widest_corridor(
+    cost: jax.Array, start: tuple[jax.Array, jax.Array], steps: jax.Array, dist_pen: jax.Array, shift: int
+) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """Widest-path DP over slice costs (S, G, G) and its forward trace from cell ``start`` of slice 0, moving
+    at most ``shift`` cells sideways per slice: (cell ix, cell iy at slice ``steps``, bottleneck at start)."""
+    num_s, num_g = cost.shape[0], cost.shape[1]
+
+    def backward(w_next, c):
+        w = jnp.minimum(c, maxpool(w_next, shift))
+        return w, w
+
+    w_last = cost[-1]
+    _, w_rest = jax.lax.scan(backward, w_last, cost[:-1], reverse=True)
+    widest = jnp.concatenate([w_rest, w_last[None]], axis=0)  # (S, G, G)
+    k = 2 * shift + 1
+    padded = jnp.pad(widest - dist_pen[None], ((0, 0), (shift, shift), (shift, shift)), constant_values=2 * NEG)
+
+    def forward(carry, s):
+        ix, iy = carry
+        window = jax.lax.dynamic_slice(padded[s], (ix, iy), (k, k))  # neighbours ix-shift..ix+shift
+        j = jnp.argmax(window.reshape(-1))
+        moved = (jnp.clip(ix + j // k - shift, 0, num_g - 1), jnp.clip(iy + j % k - shift, 0, num_g - 1))
+        keep = s > steps  # trace only up to the lookahead slice (``steps`` may be traced)
+        ix, iy = jnp.where(keep, ix, moved[0]), jnp.where(keep, iy, moved[1])
+        return (ix, iy), None
+
+    ix, iy = start
+    bottleneck = widest[0, ix, iy]
+    (ix, iy), _ = jax.lax.scan(forward, (ix, iy), jnp.arange(1, num_s))
+    return ix, iy, bottleneck
+
+
 def plan_offset(
     path: qpath.Path,
     centers: jax.Array,
@@ -176,14 +224,6 @@ def plan_offset(
     reach = (jnp.abs(on) <= action_scale_m) & (jnp.abs(ob) <= action_scale_m)
     cost = jnp.where(reach, clear, NEG)
 
-    def backward(w_next, c):
-        w = jnp.minimum(c, maxpool3(w_next))
-        return w, w
-
-    w_last = cost[-1]
-    _, w_rest = jax.lax.scan(backward, w_last, cost[:-1], reverse=True)
-    widest = jnp.concatenate([w_rest, w_last[None]], axis=0)  # (S, G, G)
-
     # The quadcopter's cell at slice 0 (its offset from the closest path point, on the h/v grid).
     rel = position - pts[0]
     ix = jnp.clip(jnp.round(rel @ h[0] / planner.cell_m).astype(jnp.int32) + half, 0, num_g - 1)
@@ -191,20 +231,13 @@ def plan_offset(
     steps = jnp.clip(jnp.round(lookahead_m / planner.slice_m).astype(jnp.int32), 1, num_s - 1)
     dist_pen = planner.tie_break_per_m * jnp.sqrt(grid[:, None] ** 2 + grid[None, :] ** 2)
     dist_pen = dist_pen - planner.side_bias_per_m * (grid[:, None] + grid[None, :])
-    padded = jnp.pad(widest - dist_pen[None], ((0, 0), (1, 1), (1, 1)), constant_values=2 * NEG)
-
-    def forward(carry, s):
-        ix, iy = carry
-        window = jax.lax.dynamic_slice(padded[s], (ix, iy), (3, 3))  # neighbours ix-1..ix+1 (pad shifts +1)
-        k = jnp.argmax(window.reshape(-1))
-        moved = (jnp.clip(ix + k // 3 - 1, 0, num_g - 1), jnp.clip(iy + k % 3 - 1, 0, num_g - 1))
-        keep = s > steps  # trace only up to the lookahead slice (``steps`` may be traced)
-        ix, iy = jnp.where(keep, ix, moved[0]), jnp.where(keep, iy, moved[1])
-        return (ix, iy), None
-
-    bottleneck = widest[0, ix, iy]
-    (ix, iy), _ = jax.lax.scan(forward, (ix, iy), jnp.arange(1, num_s))
-    offset = grid[ix] * h[steps] + grid[iy] * v[steps]
+    jx, jy, bottleneck = widest_corridor(cost, (ix, iy), steps, dist_pen, 1)
+    if planner.escape_shift_cells > 0:  # static: the default compiles none of it
+        ex, ey, escape = widest_corridor(cost, (ix, iy), steps, dist_pen, planner.escape_shift_cells)
+        blocked = bottleneck < 0.0
+        jx, jy = jnp.where(blocked, ex, jx), jnp.where(blocked, ey, jy)
+        bottleneck = jnp.where(blocked, escape, bottleneck)
+    offset = grid[jx] * h[steps] + grid[jy] * v[steps]
     return offset, bottleneck
 
 
@@ -241,13 +274,19 @@ DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 #: "visible" -- `DEFAULT` around only the spheres the current scan hits (`PlannerParams.visible_only`);
 #: "far" -- `DEFAULT` with a 25 m horizon, the LiDAR's range: a closed obstacle (the dead-end's shell, a deep
 #: cup) enters the plan when its bottom comes into the scan's range, 5 m earlier than with 20 m, so the detour
-#: starts where the student can first see why.
+#: starts where the student can first see why;
+#: "escape" -- `DEFAULT`, but where its corridor is blocked (bottleneck < 0: late for the detour, a state only
+#: a student reaches, e.g. 8 m inside the dead-end's shell still near the axis), the plan of a corridor that may
+#: move 2 cells (2 m) sideways per 1 m slice: steeper than the default's 45 degrees, within what the controller
+#: flies (the PPO-only policy leaves the dead-end's axis at ~60 degrees). The plain plan falls back to the
+#: path there -- the label "fly straight in".
 VISIBLE = PlannerParams(horizon_m=20.0, max_spheres=128, visible_only=True)
 TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
     "full": DEFAULT,
     "visible": VISIBLE,
     "far": DEFAULT.replace(horizon_m=25.0),
+    "escape": DEFAULT.replace(escape_shift_cells=2),
 }
 TEACHER = TEACHERS["local"]
 
