@@ -29,6 +29,12 @@ Receding-horizon plan, recomputed at every agent step (pure JAX; jit and vmap ov
    symmetric choices to the middle, straight into the obstacle). The plan's world-frame offset at the
    lookahead slice, expressed in the lookahead point's n/b frame and divided by the action scale, is the
    action.
+5. **Escape** (``escape_shift_cells`` > 0, the ``escape`` teacher): where the best corridor's bottleneck is
+   negative -- no corridor moving one cell per slice stays clear, typically because the quadcopter is already
+   late for a detour (a student's state, not the planner's own) -- every corridor is equally "blocked", the
+   bottleneck only ranks how deep each cuts into its worst sphere, and the trace falls back to the path. There
+   the plan is redone with corridors that may move up to that many cells per slice (steeper than 45 degrees),
+   which still find the way round where the controller can still fly it.
 """
 
 from __future__ import annotations

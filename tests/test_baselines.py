@@ -22,12 +22,13 @@ from quadjax.reactive import reactive_action
 # ---------------------------------------------------------------------------------------------------------
 # planner pieces
 # ---------------------------------------------------------------------------------------------------------
-def test_maxpool3_matches_numpy():
+@pytest.mark.parametrize("shift", [1, 2])
+def test_maxpool_matches_numpy(shift):
     x = np.random.default_rng(0).normal(size=(3, 7, 6)).astype(np.float32)
     ref = np.full_like(x, -np.inf)
     for i, j in itertools.product(range(7), range(6)):
-        ref[:, i, j] = x[:, max(i - 1, 0): i + 2, max(j - 1, 0): j + 2].max(axis=(1, 2))
-    np.testing.assert_array_equal(np.asarray(planner.maxpool3(jnp.asarray(x))), ref)
+        ref[:, i, j] = x[:, max(i - shift, 0): i + shift + 1, max(j - shift, 0): j + shift + 1].max(axis=(1, 2))
+    np.testing.assert_array_equal(np.asarray(planner.maxpool(jnp.asarray(x), shift)), ref)
 
 
 def test_clearance_grid_matches_brute_force_distances():
@@ -55,27 +56,30 @@ def test_clearance_grid_matches_brute_force_distances():
     np.testing.assert_allclose(np.asarray(got), ref, rtol=1e-4, atol=1e-4)
 
 
-def test_widest_path_dp_equals_brute_force_maximin():
-    """The backward recursion W_s = min(C_s, maxpool(W_{s+1})) is the best bottleneck over every corridor
-    that moves at most one cell per slice: enumerate all corridors of a small grid."""
+@pytest.mark.parametrize(("shift", "num_slices", "num_cells"), [(1, 4, 4), (2, 3, 5)])
+def test_widest_path_dp_equals_brute_force_maximin(shift, num_slices, num_cells):
+    """`widest_corridor`'s bottleneck, W_s = min(C_s, maxpool(W_{s+1})), is the best over every corridor that
+    moves at most ``shift`` cells per slice, and its trace lands where one such best corridor is at the
+    lookahead slice: enumerate all corridors of a small grid."""
     rng = np.random.default_rng(2)
-    S, G = 4, 4
+    S, G = num_slices, num_cells
     cost = rng.normal(size=(S, G, G)).astype(np.float32)
-
-    def backward(w_next, c):
-        w = jnp.minimum(c, planner.maxpool3(w_next))
-        return w, w
-
-    _, w_rest = jax.lax.scan(backward, jnp.asarray(cost[-1]), jnp.asarray(cost[:-1]), reverse=True)
-    widest0 = np.asarray(w_rest[0])
     cells = list(itertools.product(range(G), range(G)))
+    no_pen = jnp.zeros((G, G), jnp.float32)
     for start in cells:
-        best = -np.inf
+        best, ends = -np.inf, set()
         for rest in itertools.product(cells, repeat=S - 1):
             route = (start, *rest)
-            if all(max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= 1 for a, b in zip(route, route[1:], strict=False)):
-                best = max(best, min(cost[s][c] for s, c in enumerate(route)))
-        assert widest0[start] == pytest.approx(best), start
+            if all(max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= shift for a, b in zip(route, route[1:], strict=False)):
+                value = min(cost[s][c] for s, c in enumerate(route))
+                if value > best:
+                    best, ends = value, {route[-1]}
+                elif value == best:
+                    ends.add(route[-1])
+        ix, iy, bottleneck = planner.widest_corridor(jnp.asarray(cost), (jnp.int32(start[0]), jnp.int32(start[1])),
+                                                     jnp.int32(S - 1), no_pen, shift)
+        assert float(bottleneck) == pytest.approx(best), start
+        assert (int(ix), int(iy)) in ends, start
 
 
 def _one_sphere_world(offset_b: float = 0.0):
@@ -127,6 +131,46 @@ def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
         assert runs[name]["episodes"] == episodes
     assert runs["zero"]["collision_rate"] == 1.0
     assert runs["planner"]["success_rate"] == 1.0, runs["planner"]
+
+
+def test_escape_planner_labels_the_rim_where_the_plain_plan_gives_up():
+    """The shipped student's dead-end state at x = 38.7 m, 2.4 m off the axis, 6 m before the shell's rim: no
+    corridor moving 1 m sideways per metre clears the rim (12.7 m out) any more, so the plain plan's bottleneck
+    is negative everywhere and its trace falls back to the path (label ~ 0: "fly in"); the escape teacher's
+    corridor (2 m per metre) still clears it through the action square's corner on the quadcopter's side."""
+    env = qenv.make("dead_end")
+    params = env.default_params
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    pos = jnp.array([38.7, 1.7, 1.7], jnp.float32)
+    state = state.replace(quad=state.quad.at[0:3].set(pos), u_path=jnp.float32(38.7))
+    plain = planner.planner_action(state, params, planner.DEFAULT)
+    escape = planner.planner_action(state, params, planner.TEACHERS["escape"])
+    assert float(jnp.max(jnp.abs(plain))) < 0.15, plain
+    assert float(jnp.min(jnp.abs(escape))) > 0.8, escape
+    _, _, n, b = qpath.frame(state.world.path, jnp.float32(38.7 + params.lookahead_m))
+    offset = escape[0] * n + escape[1] * b
+    assert float(offset[1]) > 0.5 and float(offset[2]) > 0.5, offset  # outward, on the quadcopter's side
+
+
+def test_escape_planner_equals_the_plain_plan_wherever_a_corridor_is_free():
+    env = qenv.make("expert")
+    params = env.default_params
+    _, states = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(3), 24), params)
+    u = jnp.minimum(states.u_path + jax.random.uniform(jax.random.PRNGKey(4), (24,), minval=5.0, maxval=60.0),
+                    states.world.path.length - 10.0)
+    on_path = jax.vmap(lambda p, s: qpath.frame(p, s)[0])(states.world.path, u)
+    states = states.replace(u_path=u, quad=states.quad.at[:, 0:3].set(on_path))
+
+    def both(state):
+        w = state.world
+        args = (w.path, w.centers, w.radii, w.mask, state.quad[0:3], state.u_path, params.lookahead_m,
+                params.action_scale_m, params.safety_radius_m)
+        return planner.plan_offset(*args, planner.DEFAULT), planner.plan_offset(*args, planner.TEACHERS["escape"])
+
+    (off_plain, neck_plain), (off_escape, _) = jax.jit(jax.vmap(both))(states)
+    free = np.asarray(neck_plain) >= 0.0
+    assert free.sum() >= 12, neck_plain
+    np.testing.assert_array_equal(np.asarray(off_escape)[free], np.asarray(off_plain)[free])
 
 
 def test_planner_params_validation_names_the_field():
