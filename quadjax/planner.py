@@ -48,6 +48,8 @@ from quadjax import path as qpath
 from quadjax.params import check_range
 
 NEG = -1e9  # blocked cell value
+OBJECTIVES = ("bottleneck", "deficit")
+BLOCKED_COST = 1e4  # deficit objective: a slice inside a sphere's safety radius costs more than any free corridor
 
 
 @struct.dataclass
@@ -68,6 +70,10 @@ class PlannerParams:
     # Where the plan has no free corridor (bottleneck < 0: a state the student reached and the plan would not
     # have), replan letting the corridor move up to this many cells sideways per slice (0: no replan).
     escape_shift_cells: int = struct.field(pytree_node=False, default=0)
+    # "bottleneck": the widest path (max over corridors of the min clearance). "deficit": the corridor of least
+    # sum over slices of the squared clearance deficit (clearance_cap_m - C)^2 (`deficit_cost`), so that every
+    # sphere passed is given room, not only the tightest one.
+    objective: str = struct.field(pytree_node=False, default="bottleneck")
 
     @property
     def num_cells(self) -> int:
@@ -88,6 +94,8 @@ class PlannerParams:
         check_range(o, "tie_break_per_m", self.tie_break_per_m, 0.0, 1.0)
         check_range(o, "side_bias_per_m", self.side_bias_per_m, 0.0, 1.0)
         check_range(o, "escape_shift_cells", self.escape_shift_cells, 0, 5)
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"PlannerParams.objective = {self.objective!r}: allowed {OBJECTIVES}")
         return self
 
 
@@ -167,15 +175,29 @@ def maxpool(x: jax.Array, shift: int) -> jax.Array:
     return jnp.max(jnp.stack([p[..., k:k + n1] for k in range(w)]), axis=0)
 
 
+def deficit_cost(clear: jax.Array, cap: float) -> jax.Array:
+    """Per-cell reward (the negated cost) of the ``deficit`` objective from the clearance grid (NEG: out of reach).
+
+    Free cells (0 <= C <= cap) cost (cap - C)^2; blocked cells (C < 0) cost BLOCKED_COST (1 + |C|), more than a
+    whole corridor of free cells (S cap^2 < 1e3), deeper ones more; cells out of reach -NEG (never taken)."""
+    c = jnp.minimum(clear, cap)
+    cost = jnp.where(c >= 0.0, jnp.square(cap - c), BLOCKED_COST * (1.0 - c))
+    return jnp.where(clear <= 0.5 * NEG, NEG, -cost)
+
+
 def widest_corridor(
-    cost: jax.Array, start: tuple[jax.Array, jax.Array], steps: jax.Array, dist_pen: jax.Array, shift: int
+    cost: jax.Array, start: tuple[jax.Array, jax.Array], steps: jax.Array, dist_pen: jax.Array, shift: int,
+    additive: bool = False,
 ) -> tuple[jax.Array, jax.Array, jax.Array]:
     """Widest-path DP over slice costs (S, G, G) and its forward trace from cell ``start`` of slice 0, moving
-    at most ``shift`` cells sideways per slice: (cell ix, cell iy at slice ``steps``, bottleneck at start)."""
+    at most ``shift`` cells sideways per slice: (cell ix, cell iy at slice ``steps``, bottleneck at start).
+
+    ``additive``: W_s = C_s + maxpool(W_{s+1}) instead of min(C_s, maxpool(W_{s+1})): the corridor of the
+    largest *sum* of C (with C = -cost, `deficit_cost`: the least total cost); the value returned is that sum."""
     num_s, num_g = cost.shape[0], cost.shape[1]
 
     def backward(w_next, c):
-        w = jnp.minimum(c, maxpool(w_next, shift))
+        w = jnp.maximum(c + maxpool(w_next, shift), NEG) if additive else jnp.minimum(c, maxpool(w_next, shift))
         return w, w
 
     w_last = cost[-1]
@@ -211,7 +233,8 @@ def plan_offset(
     safety_radius_m: float,
     planner: PlannerParams,
 ) -> tuple[jax.Array, jax.Array]:
-    """(world-frame offset at the lookahead point (3,), the plan's bottleneck clearance ()) for one state."""
+    """(world-frame offset at the lookahead point (3,), the plan's value ()) for one state: its bottleneck
+    clearance, or for the ``deficit`` objective minus its total cost."""
     num_s, num_g = planner.num_slices, planner.num_cells
     half = (num_g - 1) // 2
     grid = (jnp.arange(num_g, dtype=jnp.float32) - half) * planner.cell_m
@@ -237,10 +260,15 @@ def plan_offset(
     steps = jnp.clip(jnp.round(lookahead_m / planner.slice_m).astype(jnp.int32), 1, num_s - 1)
     dist_pen = planner.tie_break_per_m * jnp.sqrt(grid[:, None] ** 2 + grid[None, :] ** 2)
     dist_pen = dist_pen - planner.side_bias_per_m * (grid[:, None] + grid[None, :])
-    jx, jy, bottleneck = widest_corridor(cost, (ix, iy), steps, dist_pen, 1)
+    if planner.objective == "deficit":  # static
+        cost = deficit_cost(cost, planner.clearance_cap_m)
+    additive = planner.objective == "deficit"
+    jx, jy, value = widest_corridor(cost, (ix, iy), steps, dist_pen, 1, additive)
+    # bottleneck < 0 / a deficit sum of at least one blocked slice: no corridor stays clear
+    blocked = value <= -BLOCKED_COST if additive else value < 0.0
+    bottleneck = value
     if planner.escape_shift_cells > 0:  # static: the default compiles none of it
-        ex, ey, escape = widest_corridor(cost, (ix, iy), steps, dist_pen, planner.escape_shift_cells)
-        blocked = bottleneck < 0.0
+        ex, ey, escape = widest_corridor(cost, (ix, iy), steps, dist_pen, planner.escape_shift_cells, additive)
         jx, jy = jnp.where(blocked, ex, jx), jnp.where(blocked, ey, jy)
         bottleneck = jnp.where(blocked, escape, bottleneck)
     offset = grid[jx] * h[steps] + grid[jy] * v[steps]
@@ -293,6 +321,7 @@ TEACHERS = {
     "visible": VISIBLE,
     "far": DEFAULT.replace(horizon_m=25.0),
     "escape": DEFAULT.replace(escape_shift_cells=2),
+    "deficit": DEFAULT.replace(objective="deficit"),
 }
 TEACHER = TEACHERS["local"]
 
