@@ -56,11 +56,12 @@ def test_clearance_grid_matches_brute_force_distances():
     np.testing.assert_allclose(np.asarray(got), ref, rtol=1e-4, atol=1e-4)
 
 
-@pytest.mark.parametrize(("shift", "num_slices", "num_cells"), [(1, 4, 4), (2, 3, 5)])
-def test_widest_path_dp_equals_brute_force_maximin(shift, num_slices, num_cells):
-    """`widest_corridor`'s bottleneck, W_s = min(C_s, maxpool(W_{s+1})), is the best over every corridor that
-    moves at most ``shift`` cells per slice, and its trace lands where one such best corridor is at the
-    lookahead slice: enumerate all corridors of a small grid."""
+@pytest.mark.parametrize(("shift", "num_slices", "num_cells", "additive"),
+                         [(1, 4, 4, False), (2, 3, 5, False), (1, 4, 4, True), (2, 3, 5, True)])
+def test_widest_path_dp_equals_brute_force(shift, num_slices, num_cells, additive):
+    """`widest_corridor`'s value -- W_s = min(C_s, maxpool(W_{s+1})), or C_s + maxpool(W_{s+1}) when additive --
+    is the best bottleneck (sum) over every corridor that moves at most ``shift`` cells per slice, and its trace
+    lands where one such best corridor is at the lookahead slice: enumerate all corridors of a small grid."""
     rng = np.random.default_rng(2)
     S, G = num_slices, num_cells
     cost = rng.normal(size=(S, G, G)).astype(np.float32)
@@ -71,15 +72,25 @@ def test_widest_path_dp_equals_brute_force_maximin(shift, num_slices, num_cells)
         for rest in itertools.product(cells, repeat=S - 1):
             route = (start, *rest)
             if all(max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= shift for a, b in zip(route, route[1:], strict=False)):
-                value = min(cost[s][c] for s, c in enumerate(route))
-                if value > best:
+                values = [float(cost[s][c]) for s, c in enumerate(route)]
+                value = sum(values) if additive else min(values)
+                if value > best + 1e-5:
                     best, ends = value, {route[-1]}
-                elif value == best:
+                elif value >= best - 1e-5:
                     ends.add(route[-1])
-        ix, iy, bottleneck = planner.widest_corridor(jnp.asarray(cost), (jnp.int32(start[0]), jnp.int32(start[1])),
-                                                     jnp.int32(S - 1), no_pen, shift)
-        assert float(bottleneck) == pytest.approx(best), start
+        ix, iy, value = planner.widest_corridor(jnp.asarray(cost), (jnp.int32(start[0]), jnp.int32(start[1])),
+                                                jnp.int32(S - 1), no_pen, shift, additive)
+        assert float(value) == pytest.approx(best, abs=1e-4), start
         assert (int(ix), int(iy)) in ends, start
+
+
+def test_deficit_cost_against_its_formula():
+    clear = np.array([planner.NEG, -2.0, -0.1, 0.0, 1.0, 2.9, 3.0, 7.0], np.float32)
+    got = np.asarray(planner.deficit_cost(jnp.asarray(clear), 3.0))
+    ref = [planner.NEG, -3e4, -1.1e4, -9.0, -4.0, -0.01, 0.0, 0.0]
+    np.testing.assert_allclose(got, ref, rtol=1e-5)
+    # one blocked slice costs more than a whole horizon of free cells at zero clearance
+    assert planner.BLOCKED_COST > planner.DEFAULT.num_slices * 3.0 ** 2
 
 
 def _one_sphere_world(offset_b: float = 0.0):
@@ -176,6 +187,10 @@ def test_escape_planner_equals_the_plain_plan_wherever_a_corridor_is_free():
 def test_planner_params_validation_names_the_field():
     with pytest.raises(ValueError, match="PlannerParams.cell_m"):
         planner.PlannerParams(cell_m=-1.0).validate()
+    with pytest.raises(ValueError, match="PlannerParams.objective"):
+        planner.PlannerParams(objective="sum").validate()
+    with pytest.raises(ValueError, match="PlannerParams.escape_shift_cells"):
+        planner.PlannerParams(escape_shift_cells=9).validate()
 
 
 # ---------------------------------------------------------------------------------------------------------
