@@ -51,3 +51,7 @@
   config: configs/dagger_far.yaml
   steps: 9 M
   seeds: {1: [results/issue11/s8/far_sub_s12345.json, results/issue11/s8/far_sub_s31337.json]}
+"dagger, escape teacher (s9 dagger_escape)":
+  config: configs/dagger_escape.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s9/escape_s1_sub_s12345.json, results/issue11/s9/escape_s1_sub_s31337.json]}
