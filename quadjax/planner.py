@@ -35,6 +35,10 @@ Receding-horizon plan, recomputed at every agent step (pure JAX; jit and vmap ov
    bottleneck only ranks how deep each cuts into its worst sphere, and the trace falls back to the path. There
    the plan is redone with corridors that may move up to that many cells per slice (steeper than 45 degrees),
    which still find the way round where the controller can still fly it.
+6. **Objective** (``objective``): "bottleneck" (the widest path above) or "deficit": the corridor of least
+   sum over slices of the squared clearance deficit (``clearance_cap_m`` - C)^2, blocked slices costing more
+   than any free corridor (`deficit_cost`), the same DP with a sum in place of the min. The widest path gives
+   room only at its tightest point; the deficit corridor at every sphere it passes.
 """
 
 from __future__ import annotations
