@@ -32,8 +32,10 @@ def main() -> None:
     params = env.default_params
     _, policy = load_policy_fn(args.policy)
     step, reset = jax.jit(env.step_env), jax.jit(env.reset_env)
-    labels = {name: jax.jit(lambda s, t=TEACHERS[name].validate(): planner_action(s, params, t))
-              for name in args.teachers}
+    def teacher(preset):
+        return jax.jit(lambda s: planner_action(s, params, preset))
+
+    labels = {name: teacher(TEACHERS[name].validate()) for name in args.teachers}
     act = jax.jit(lambda o, k: policy(jax.tree.map(lambda x: x[None], o), k)[0])
     key = jax.random.PRNGKey(args.seed)
     obs, state = reset(key, params)
