@@ -55,3 +55,7 @@
   config: configs/dagger_escape.yaml
   steps: 9 M
   seeds: {1: [results/issue11/s9/escape_s1_sub_s12345.json, results/issue11/s9/escape_s1_sub_s31337.json]}
+"dagger, deficit teacher (s9 dagger_deficit)":
+  config: configs/dagger_deficit.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s9/deficit_s1_sub_s12345.json, results/issue11/s9/deficit_s1_sub_s31337.json]}
