@@ -47,6 +47,7 @@
   seeds:
     1: [results/issue11/s8/clutter_s1_sub_s12345.json, results/issue11/s8/clutter_s1_sub_s31337.json]
     2: [results/issue11/s8/clutter_s2_sub_s12345.json, results/issue11/s8/clutter_s2_sub_s31337.json]
+    3: [results/issue11/s9/clutter_s3_sub_s12345.json, results/issue11/s9/clutter_s3_sub_s31337.json]
 "dagger, far teacher (25 m horizon; s8 dagger_far)":
   config: configs/dagger_far.yaml
   steps: 9 M

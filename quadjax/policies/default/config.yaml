@@ -1,7 +1,7 @@
-seed: 1
+seed: 2
 total_steps: 9000000
-scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1,
-  beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}
+scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1,
+  train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
   reward: {r_collision: -10000}
 num_envs: 64
@@ -28,6 +28,7 @@ bc_labels: 512
 bc_label_floor: 0.1
 bc_buffer: 32768
 bc_buffer_batch: 512
+bc_hard_weight: 0.0
 bc_teacher: full
 obs_norm: nav
 obs_clip: 10.0
