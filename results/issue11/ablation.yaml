@@ -22,7 +22,7 @@
   config: configs/deep_bc.yaml
   steps: 9 M
   seeds: {1: [results/issue11/s5/deepbc_full_s12345.json, results/issue11/s5/deepbc_full_s31337.json]}
-"+ DAgger label buffer (dagger, shipped recipe)":
+"+ DAgger label buffer (dagger, shipped sessions 6-8)":
   config: configs/dagger.yaml
   steps: 9 M
   seeds:
@@ -41,7 +41,7 @@
   config: configs/dagger_ppo_tail.yaml
   steps: 9 M
   seeds: {1: [results/issue11/s8/ppo_tail_sub_s12345.json]}
-"dagger + train_clutter worlds (s8 dagger_clutter)":
+"dagger + train_clutter worlds (s8 dagger_clutter, shipped from session 9)":
   config: configs/dagger_clutter.yaml
   steps: 9 M
   seeds:
@@ -60,3 +60,11 @@
   config: configs/dagger_deficit.yaml
   steps: 9 M
   seeds: {1: [results/issue11/s9/deficit_s1_sub_s12345.json, results/issue11/s9/deficit_s1_sub_s31337.json]}
+"dagger, initial exploration std 0.30 (s9 dagger_lownoise)":
+  config: configs/dagger_lownoise.yaml
+  steps: 9 M
+  seeds: {1: [results/issue11/s9/lownoise_s1_sub_s12345.json, results/issue11/s9/lownoise_s1_sub_s31337.json]}
+"dagger at 13 M agent steps (s9 dagger_13m)":
+  config: configs/dagger_13m.yaml
+  steps: 13 M
+  seeds: {1: [results/issue11/s9/dagger13m_s1_sub_s12345.json, results/issue11/s9/dagger13m_s1_sub_s31337.json]}
