@@ -2,6 +2,9 @@
 # Why: the 3-seed runs of dagger.yaml end with the training success still rising (seed 3: 0.60 at 3.3 M, 0.72 at
 # 6 M, 0.75-0.85 over the last 1.6 M) and the distillation loss still falling (0.024 -> 0.021) as the linear
 # learning-rate schedule reaches 0.
+# Result (session 9, seed 1, S = 12345 / 31337, RESULTS.md): intermediate 99 / 100, proficient 98 / 98, expert
+# 97 / 100, dead-end 0 / 0, wall_gap 74 / 65, forest 74 / 75, slalom 94 / 100 %; 33 min 25 s with two other
+# trainings sharing the CPU. One seed, within dagger's spread but for expert. Not shipped.
 seed: 1
 total_steps: 13_000_000   # agent steps: the goal's budget (2x the thesis's 6.5 M; 130 M simulation steps)
 scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}

@@ -7,7 +7,8 @@
 # it is weakest. Same obstacle capacity (16 slots), so no speed cost. One change against dagger.yaml: the
 # mixture gives train_clutter 0.12, taken from train (0.30 -> 0.24) and beginner (0.12 -> 0.06).
 # Result (session 8, 2 training x 2 evaluation seeds, RESULTS.md): forest 77.0, wall_gap 72.8, proficient 95.2 %
-# (dagger: 72.7 / 67.8 / 98.0 %); dead-end 0 %. A trade between the random and the novel worlds: not shipped.
+# (dagger: 72.7 / 67.8 / 98.0 %); dead-end 0 %. Session 9 added seed 3: over 3 seeds novel worlds 82.7 +- 1.4 %,
+# intermediate-expert 96.2 +- 0.3 % (dagger: 79.6 +- 3.3 / 97.5 +- 0.9 %). Shipped from session 9 (seed 2).
 seed: 1
 total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
 scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}

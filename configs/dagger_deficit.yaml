@@ -5,6 +5,8 @@
 # it pass every other sphere at the bottleneck's clearance. A student imitating it to ~0.15 m (distillation
 # MSE 0.02) has no margin there; the shipped student's forest APE is 0.38 m against the planner's 1.14 m.
 # The deficit planner alone passes expert, dead-end, wall_gap and forest 50/50 each (S = 12345).
+# Result (session 9, seed 1, S = 12345 / 31337, RESULTS.md): intermediate 95 / 100, proficient 96 / 99, expert
+# 94 / 98, dead-end 0 / 0, wall_gap 71 / 70, forest 72 / 65, slalom 91 / 100 %: within dagger's spread. Not shipped.
 seed: 1
 total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
 scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}

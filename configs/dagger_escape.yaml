@@ -5,6 +5,8 @@
 # "fly straight in" (measured on the shipped student's dead-end episode: labels (0, 0) from x = 37.6 m to 42 m,
 # 2-3 m off the axis). The escape teacher replans those states with a corridor that may move 2 m sideways per
 # 1 m slice and labels the corner (-0.9, -1.0) there; wherever a free corridor exists its label is unchanged.
+# Result (session 9, seed 1, S = 12345 / 31337, RESULTS.md): intermediate 98 / 99, proficient 98 / 97, expert
+# 93 / 96, dead-end 0 / 0, wall_gap 74 / 69, forest 65 / 75, slalom 99 / 97 %: within dagger's spread. Not shipped.
 seed: 1
 total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
 scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}

@@ -3,6 +3,8 @@
 # rollouts here sample from the Gaussian (std 0.63 -> 0.42 in action units over the run, 4-6 m of waypoint
 # offset per step; results/issue11/s8/dagger_s3_run/metrics.jsonl) while evaluation flies its mean; a
 # narrower Gaussian puts the labelled states nearer the evaluated ones.
+# Result (session 9, seed 1, S = 12345 / 31337, RESULTS.md): intermediate 100 / 98, proficient 96 / 98, expert
+# 88 / 97, dead-end 0 / 0, wall_gap 63 / 62, forest 69 / 73, slalom 92 / 97 %: worse on wall_gap. Not shipped.
 seed: 1
 total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
 scenario: {train: 0.3, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, beginner: 0.12, intermediate: 0.1, proficient: 0.05, expert: 0.1}
