@@ -145,7 +145,7 @@ def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
 
 
 def test_escape_planner_labels_the_rim_where_the_plain_plan_gives_up():
-    """The shipped student's dead-end state at x = 38.7 m, 2.4 m off the axis, 6 m before the shell's rim: no
+    """The session-8 shipped student's dead-end state at x = 38.7 m, 2.4 m off the axis, 6 m before the shell's rim: no
     corridor moving 1 m sideways per metre clears the rim (12.7 m out) any more, so the plain plan's bottleneck
     is negative everywhere and its trace falls back to the path (label ~ 0: "fly in"); the escape teacher's
     corridor (2 m per metre) still clears it through the action square's corner on the quadcopter's side."""
