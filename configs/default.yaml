@@ -1,17 +1,16 @@
 # What `python train.py` runs with no arguments: the recipe of the policy shipped in quadjax/policies/default
-# (issue 11, session 9: configs/dagger_clutter.yaml, training seed 2). configs/best.yaml's PPO recipe (reward x10
-# collision penalty, gamma 0.995, separate encoders) plus distillation from the privileged planner
-# (quadjax/planner.py, bc_teacher: full) on states the policy itself visits (DAgger labelling inside the
-# compiled PPO program), weight 2.0 annealed to 0.5, with DAgger's aggregated dataset: the labelled samples of
-# the last 64 updates stay in a ring in the runner state and join every minibatch's distillation term
-# (bc_buffer). The training mixture adds cup worlds (train_cups, train_deep_cups) and small-sphere clutter
-# (train_clutter) to the random and wall worlds. The actor sees only the LiDAR image and the navigation vector.
-# 9 M agent steps (90 M simulation steps, 1.4x the thesis's 65 M): about 13-17 min alone on the 2-core
-# development machine (RESULTS.md, sessions 8-9). Over 3 training seeds x 2 evaluation seeds it reads 82.7 +- 1.4 %
-# on the novel worlds and 96.2 +- 0.3 % on intermediate-expert, against 79.6 +- 3.3 / 97.5 +- 0.9 % for the
-# previous default (configs/dagger.yaml). The thesis's own configuration is configs/thesis.yaml.
+# (issue 11, session 9: configs/dagger_clutter_13m.yaml = configs/dagger_clutter.yaml at 13 M agent steps,
+# training seed 2). configs/best.yaml's PPO recipe (reward x10 collision penalty, gamma 0.995, separate encoders)
+# plus distillation from the privileged planner (quadjax/planner.py, bc_teacher: full) on states the policy
+# itself visits (DAgger labelling inside the compiled PPO program), weight 2.0 annealed to 0.5, with DAgger's
+# aggregated dataset: the labelled samples of the last 64 updates stay in a ring in the runner state and join
+# every minibatch's distillation term (bc_buffer). The training mixture adds cup worlds (train_cups,
+# train_deep_cups) and small-sphere clutter (train_clutter) to the random and wall worlds. The actor sees only
+# the LiDAR image and the navigation vector. 13 M agent steps (130 M simulation steps, 2x the thesis's 65 M):
+# 22 min 51 s on the 2-core development machine, the test suite sharing it for the first half (RESULTS.md,
+# session 9). The thesis's own configuration is configs/thesis.yaml.
 seed: 2
-total_steps: 9_000_000    # agent steps (90 M simulation steps; 30 min at ~5,100 agent steps/s)
+total_steps: 13_000_000   # agent steps: the goal's budget (2x the thesis's 6.5 M; 130 M simulation steps)
 scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
   reward: {r_collision: -10000}

@@ -1,5 +1,5 @@
 seed: 2
-total_steps: 9000000
+total_steps: 13000000
 scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1,
   train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
