@@ -41,7 +41,7 @@
   config: configs/dagger_ppo_tail.yaml
   steps: 9 M
   seeds: {1: [results/issue11/s8/ppo_tail_sub_s12345.json]}
-"dagger + train_clutter worlds (s8 dagger_clutter, shipped from session 9)":
+"dagger + train_clutter worlds (s8 dagger_clutter)":
   config: configs/dagger_clutter.yaml
   steps: 9 M
   seeds:
@@ -68,7 +68,7 @@
   config: configs/dagger_13m.yaml
   steps: 13 M
   seeds: {1: [results/issue11/s9/dagger13m_s1_sub_s12345.json, results/issue11/s9/dagger13m_s1_sub_s31337.json]}
-"dagger_clutter at 13 M agent steps (s9 dagger_clutter_13m)":
+"dagger_clutter at 13 M agent steps (s9 dagger_clutter_13m, shipped)":
   config: configs/dagger_clutter_13m.yaml
   steps: 13 M
   seeds: {2: [results/issue11/s9/clutter13m_s2_sub_s12345.json, results/issue11/s9/clutter13m_s2_sub_s31337.json]}
