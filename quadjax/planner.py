@@ -264,19 +264,17 @@ def plan_offset(
     steps = jnp.clip(jnp.round(lookahead_m / planner.slice_m).astype(jnp.int32), 1, num_s - 1)
     dist_pen = planner.tie_break_per_m * jnp.sqrt(grid[:, None] ** 2 + grid[None, :] ** 2)
     dist_pen = dist_pen - planner.side_bias_per_m * (grid[:, None] + grid[None, :])
-    if planner.objective == "deficit":  # static
+    additive = planner.objective == "deficit"  # static
+    if additive:
         cost = deficit_cost(cost, planner.clearance_cap_m)
-    additive = planner.objective == "deficit"
     jx, jy, value = widest_corridor(cost, (ix, iy), steps, dist_pen, 1, additive)
-    # bottleneck < 0 / a deficit sum of at least one blocked slice: no corridor stays clear
-    blocked = value <= -BLOCKED_COST if additive else value < 0.0
-    bottleneck = value
     if planner.escape_shift_cells > 0:  # static: the default compiles none of it
+        # bottleneck < 0 / a deficit sum with at least one blocked slice: no corridor stays clear
+        blocked = value <= -BLOCKED_COST if additive else value < 0.0
         ex, ey, escape = widest_corridor(cost, (ix, iy), steps, dist_pen, planner.escape_shift_cells, additive)
-        jx, jy = jnp.where(blocked, ex, jx), jnp.where(blocked, ey, jy)
-        bottleneck = jnp.where(blocked, escape, bottleneck)
+        jx, jy, value = (jnp.where(blocked, a, b) for a, b in ((ex, jx), (ey, jy), (escape, value)))
     offset = grid[jx] * h[steps] + grid[jy] * v[steps]
-    return offset, bottleneck
+    return offset, value
 
 
 def planner_action(state, params, planner: PlannerParams | None = None) -> jax.Array:

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 
 import quadjax.env as qenv
 from quadjax.evaluation import make_episode_runner
-from quadjax.planner import TEACHERS, plan_actions
+from quadjax.planner import TEACHERS, make_planner_policy
 from quadjax.policy import load_policy_fn
 
 
@@ -29,10 +29,10 @@ def main() -> None:
     _, student = load_policy_fn(None)
     for switch in args.switch:
         for name in args.teachers:
-            preset = TEACHERS[name].validate()
+            teacher = make_planner_policy(TEACHERS[name])
 
-            def policy(obs, key, states, params, preset=preset, switch=switch):
-                taught = plan_actions(states, params, preset)
+            def policy(obs, key, states, params, teacher=teacher, switch=switch):
+                taught = teacher(obs, key, states, params)
                 return jnp.where((states.u_path > switch)[:, None], taught, student(obs, key))
 
             policy.privileged = True  # type: ignore[attr-defined]

@@ -20,15 +20,15 @@ import numpy as np
 
 import quadjax.env as qenv
 from quadjax import novel
-from quadjax.planner import TEACHERS, plan_actions
+from quadjax.planner import TEACHERS, make_planner_policy
 from quadjax.rollout import rollout
 
 
 def noisy_planner(name: str, sigma: float, scale: float = 1.0):
-    preset = TEACHERS[name].validate()
+    planner = make_planner_policy(TEACHERS[name])
 
     def policy(obs, key, states, params):
-        a = scale * plan_actions(states, params, preset)
+        a = scale * planner(obs, key, states, params)
         return jnp.clip(a + sigma * jax.random.normal(key, a.shape), -1.0, 1.0)
 
     policy.privileged = True  # type: ignore[attr-defined]
