@@ -151,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
+    env_options = getattr(policy, "env_options", {})  # e.g. the LiDAR history the policy was trained with
     worlds: list[tuple[str, object]] = [(name, name) for name in SUITES[args.suite]]
     for f in args.scenario_file:  # validated before anything compiles
         try:
@@ -166,12 +167,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.only and row_name not in args.only and i < len(SUITES[args.suite]):
             continue
         if row_name in novel.FAMILIES:  # a seeded family of generated worlds; the evaluation seed picks them
-            env = qenv.make(novel.family_specs(row_name, args.seed + i, args.novel_worlds))
+            env = qenv.make(novel.family_specs(row_name, args.seed + i, args.novel_worlds), **env_options)
         elif row_name in ROBUSTNESS_ROWS:  # a world with one perturbation at one level (same program for all)
             kind, level, world = ROBUSTNESS_ROWS[row_name]
-            env = qenv.make(world, perturb=robustness.row_perturbation(kind, level))
+            env = qenv.make(world, perturb=robustness.row_perturbation(kind, level), **env_options)
         else:
-            env = qenv.make(scenario)
+            env = qenv.make(scenario, **env_options)
         cap = env.default_params.scenarios.obstacle_capacity
         if cap not in runners:  # one compiled program per obstacle capacity
             runners[cap] = make_episode_runner(env, policy, args.episodes, mesh=mesh)
@@ -210,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
         from quadjax.plotting import flight_animation
 
         name, scenario = worlds[-1]
-        gif = flight_animation(qenv.make(scenario), policy, Path(args.plots), seed=args.seed, name=name)
+        gif = flight_animation(qenv.make(scenario, **env_options), policy, Path(args.plots), seed=args.seed, name=name)
         print(f"figures in {args.plots} (flight animation: {gif.name})")
     return 0
 

@@ -43,6 +43,10 @@ from quadjax.dynamics import rotation_matrix, safe_step
 from quadjax.params import ControllerGains, QuadParams, check_range
 
 Obs = dict[str, jax.Array]
+MAX_LIDAR_HISTORY = 16  # EnvParams.lidar_history: at most this many stacked scans
+#: `EnvParams` fields that define what the policy observes: a trained policy's own values of them travel with
+#: it to every evaluation world (`observation_options`).
+OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride")
 
 
 class StepInfo(TypedDict):
@@ -88,6 +92,11 @@ class EnvParams:
     heading_along_path: bool = True  # yaw reference: original path's azimuth (False: alternative path's)
     max_offset_feedforward_mps2: float = 1.0  # cap on the alternative path's extra curvature feedforward
     sim_substeps: int = struct.field(pytree_node=False, default=10)
+    # LiDAR memory (not in the thesis): the observation adds the K - 1 scans taken lidar_history_stride,
+    # 2 lidar_history_stride, ... agent steps ago (``"lidar_past"``, `quadjax.spaces.observation_space`).
+    # K = 1 (the default) is the thesis's single scan and compiles none of it.
+    lidar_history: int = struct.field(pytree_node=False, default=1)
+    lidar_history_stride: int = struct.field(pytree_node=False, default=1)
     # Domain randomisation (`quadjax.perturb`): None compiles none of it (the thesis's perfect world).
     perturb: qperturb.Perturbations | None = None
 
@@ -107,10 +116,20 @@ class EnvParams:
         check_range(o, "max_sim_steps", self.max_sim_steps, 1, 10**9)
         check_range(o, "max_offset_feedforward_mps2", self.max_offset_feedforward_mps2, 0.0, 100.0)
         check_range(o, "sim_substeps", self.sim_substeps, 1, 1000)
+        for name in OBSERVATION_OPTIONS:
+            if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), int):
+                raise ValueError(f"EnvParams.{name} = {getattr(self, name)!r}: must be an integer")
+        check_range(o, "lidar_history", self.lidar_history, 1, MAX_LIDAR_HISTORY)
+        check_range(o, "lidar_history_stride", self.lidar_history_stride, 1, 100)
         w = np.asarray(self.scenario_weights)
         if w.ndim != 1 or w.size < 1 or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
             raise ValueError(f"EnvParams.scenario_weights = {w.tolist()} must be finite, >= 0, not all zero")
         return self
+
+    @property
+    def lidar_memory_steps(self) -> int:
+        """Scans the state keeps besides the latest: (K - 1) * stride (0 without a LiDAR history)."""
+        return (self.lidar_history - 1) * self.lidar_history_stride
 
 
 @struct.dataclass
@@ -128,6 +147,9 @@ class EnvState:
     path_error_sum: jax.Array  # sum over simulation steps of the distance to the original path
     scenario_index: jax.Array  # which mixture component this episode came from
     perturb: qperturb.PerturbState | None = None  # this episode's perturbations (with ``params.perturb``)
+    # (EnvParams.lidar_memory_steps, NUM_ELEVATION, NUM_AZIMUTH) earlier scans, the most recent first (with
+    # ``params.lidar_history`` > 1; filled with the first scan at reset)
+    lidar_past: jax.Array | None = None
 
 
 def _where_tree(cond: jax.Array, a, b):
@@ -152,8 +174,8 @@ class QuadEnv:
 
     @property
     def observation_space(self) -> dict[str, qspaces.Box]:
-        """The declared observation space (`quadjax.spaces.OBSERVATION_SPACE`)."""
-        return qspaces.OBSERVATION_SPACE
+        """The declared observation space (`quadjax.spaces.observation_space` of the default params)."""
+        return qspaces.observation_space(self._default_params.lidar_history)
 
     @property
     def action_space(self) -> qspaces.Box:
@@ -180,7 +202,11 @@ class QuadEnv:
             [state.quad[3:6] / jnp.pi, n @ rot, b @ rot, (p_look - state.quad[0:3]) @ rot]
         ).astype(jnp.float32)
         nav = jnp.where(jnp.isfinite(nav), nav, 0.0)
-        return {"lidar": state.lidar.astype(jnp.float32), "nav": nav}
+        obs = {"lidar": state.lidar.astype(jnp.float32), "nav": nav}
+        if params.lidar_history > 1:  # static
+            stride = params.lidar_history_stride
+            obs["lidar_past"] = state.lidar_past[stride - 1 :: stride].astype(jnp.float32)
+        return obs
 
     def _scan(self, quad: jax.Array, world: qscen.World, params: EnvParams,
               perturbed: qperturb.PerturbState | None = None, key: jax.Array | None = None) -> jax.Array:
@@ -216,6 +242,10 @@ class QuadEnv:
             perturbed = qperturb.sample(jax.random.fold_in(key, 1), params.perturb, params.quad, world.centers,
                                         path, u0)
             world = world.replace(centers=qperturb.centers_at(perturbed, zero, params.perturb.sphere_sway_period_s))
+        scan = self._scan(quad, world, params, perturbed, jax.random.fold_in(key, 2))
+        past = None
+        if params.lidar_history > 1:  # static: before the first step every earlier scan is the first one
+            past = jnp.broadcast_to(scan, (params.lidar_memory_steps, *scan.shape))
         state = EnvState(
             world=world,
             quad=quad,
@@ -223,13 +253,14 @@ class QuadEnv:
             offset=qaction.zero_offset(),
             u_path=u0,
             u_follow=u0,
-            lidar=self._scan(quad, world, params, perturbed, jax.random.fold_in(key, 2)),
+            lidar=scan,
             sim_step=jnp.zeros((), jnp.int32),
             agent_step=jnp.zeros((), jnp.int32),
             episode_return=zero,
             path_error_sum=zero,
             scenario_index=index.astype(jnp.int32),
             perturb=perturbed,
+            lidar_past=past,
         )
         return self.observe(state, params), state
 
@@ -339,6 +370,9 @@ class QuadEnv:
             path_error_sum=state.path_error_sum + acc["error"],
             scenario_index=state.scenario_index,
             perturb=perturbed,
+            lidar_past=None if state.lidar_past is None else jnp.concatenate(
+                [state.lidar[None], state.lidar_past[:-1]], axis=0
+            ),
         )
         obs = self.observe(new_state, params)
         info = StepInfo(
@@ -511,6 +545,12 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
         perturb=perturb,
     )
     return params.validate()
+
+
+def observation_options(env_overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """The `OBSERVATION_OPTIONS` among a training config's ``env_overrides``: what an evaluation env needs so
+    that a policy trained with them observes what it was trained on (e.g. its LiDAR history)."""
+    return {k: env_overrides[k] for k in OBSERVATION_OPTIONS if k in env_overrides}
 
 
 def make(scenario: ScenarioArg = "train", **overrides: Any) -> QuadEnv:

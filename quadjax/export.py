@@ -64,6 +64,9 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
     config = loaded.config
     if config.encoder != "cnn":
         raise ExportError(f"{source}: encoder {config.encoder!r} cannot be exported (only the thesis's 'cnn')")
+    if config.env_overrides.get("lidar_history", 1) != 1:
+        raise ExportError(f"{source}: a policy with a LiDAR history (lidar_history = "
+                          f"{config.env_overrides['lidar_history']}) cannot be exported (only the thesis's one scan)")
     if config.activation not in EXPORT_ACTIVATIONS:
         raise ExportError(f"{source}: activation {config.activation!r} cannot be exported "
                           f"(one of {EXPORT_ACTIVATIONS})")

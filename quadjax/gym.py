@@ -57,10 +57,12 @@ def _box(box: qspaces.Box) -> spaces.Box:
     return spaces.Box(box.low, box.high, box.shape, np.dtype(box.dtype))
 
 
-def observation_space() -> spaces.Dict:
-    """The env's declared observation space (`quadjax.spaces`): LiDAR closeness in [0, 1] (eq 3.30) and the
-    navigation values (eq 3.28-3.29, unbounded)."""
-    return spaces.Dict({k: _box(b) for k, b in qspaces.OBSERVATION_SPACE.items()})
+def observation_space(env: qenv.QuadEnv | None = None) -> spaces.Dict:
+    """The env's declared observation space (`quadjax.spaces`; default: the thesis's): LiDAR closeness in
+    [0, 1] (eq 3.30), the navigation values (eq 3.28-3.29, unbounded) and, with a LiDAR history, the earlier
+    scans."""
+    space = qspaces.OBSERVATION_SPACE if env is None else env.observation_space
+    return spaces.Dict({k: _box(b) for k, b in space.items()})
 
 
 def action_space() -> spaces.Box:
@@ -104,7 +106,7 @@ class QuadjaxEnv(gymnasium.Env):
         **overrides: Any,
     ):
         self.quad_env, self.params = _build(scenario, env, params, overrides)
-        self.observation_space = observation_space()
+        self.observation_space = observation_space(self.quad_env)
         self.action_space = action_space()
         self._reset_fn = jax.jit(self.quad_env.reset_env)
         self._step_fn = jax.jit(self.quad_env.step_env)
@@ -154,7 +156,7 @@ class QuadjaxVectorEnv(VectorEnv):
             raise ValueError(f"num_envs = {num_envs!r} must be an integer >= 1")
         self.quad_env, self.params = _build(scenario, env, params, overrides)
         self.num_envs = num_envs
-        self.single_observation_space = observation_space()
+        self.single_observation_space = observation_space(self.quad_env)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)

@@ -127,9 +127,14 @@ class LidarEncoder(nn.Module):
     dense_features: int = 32
 
     @nn.compact
-    def __call__(self, lidar: jax.Array) -> jax.Array:
+    def __call__(self, lidar: jax.Array, past: jax.Array | None = None) -> jax.Array:
+        """``lidar`` (..., rows, cols); ``past`` (..., K - 1, rows, cols), the LiDAR history of
+        `quadjax.env.EnvParams.lidar_history`, enters as K - 1 more input channels of the first conv layer."""
         batch_shape = lidar.shape[:-2]
         x = lidar.reshape((-1, *lidar.shape[-2:], 1))
+        if past is not None:
+            past = jnp.moveaxis(past.reshape((-1, *past.shape[-3:])), 1, -1)  # (B, rows, cols, K - 1)
+            x = jnp.concatenate([x, past], axis=-1)
         for i, features in enumerate(self.conv_features):
             if i > 0:
                 x = ACTIVATIONS[self.conv_activation](x)
@@ -161,7 +166,8 @@ class MLP(nn.Module):
 
 class ActorCritic(nn.Module):
     """Gaussian actor and value critic on ``{"lidar": (..., NUM_ELEVATION, NUM_AZIMUTH), "nav": (..., NAV_DIM)}``
-    observations (`quadjax.spaces`).
+    observations (`quadjax.spaces`), plus ``"lidar_past"`` (..., K - 1, NUM_ELEVATION, NUM_AZIMUTH) with a
+    LiDAR history (extra input channels of the cnn encoder).
 
     Returns ``(action_mean (..., action_dim), log_std (action_dim,), value (...))``. The log-std is a free,
     state-independent parameter (Stable-Baselines3's ``DiagGaussianDistribution``). With
@@ -196,15 +202,23 @@ class ActorCritic(nn.Module):
         options |= dict(self.encoder_options)
         return cls(**options, name=name)
 
+    def _encode(self, name: str, lidar: jax.Array, past: jax.Array | None) -> jax.Array:
+        if past is None:
+            return self._encoder(name)(lidar)
+        if self.encoder != "cnn":
+            raise ValueError(f"encoder = {self.encoder!r} does not take a LiDAR history (lidar_history > 1): "
+                             "allowed with encoder 'cnn'")
+        return self._encoder(name)(lidar, past)
+
     @nn.compact
     def __call__(self, obs: dict[str, jax.Array]) -> tuple[jax.Array, jax.Array, jax.Array]:
-        lidar, nav = obs["lidar"], obs["nav"]
+        lidar, nav, past = obs["lidar"], obs["nav"], obs.get("lidar_past")
         if self.share_encoder:
-            features = self._encoder("encoder")(lidar)
+            features = self._encode("encoder", lidar, past)
             actor_in = critic_in = jnp.concatenate([features, nav], axis=-1)
         else:
-            actor_in = jnp.concatenate([self._encoder("actor_encoder")(lidar), nav], axis=-1)
-            critic_in = jnp.concatenate([self._encoder("critic_encoder")(lidar), nav], axis=-1)
+            actor_in = jnp.concatenate([self._encode("actor_encoder", lidar, past), nav], axis=-1)
+            critic_in = jnp.concatenate([self._encode("critic_encoder", lidar, past), nav], axis=-1)
         mean = MLP(tuple(self.actor_hidden), self.action_dim, 0.01, self.activation, name="actor")(actor_in)
         value = MLP(tuple(self.critic_hidden), 1, 1.0, self.activation, name="critic")(critic_in)[..., 0]
         log_std = self.param("log_std", nn.initializers.constant(self.log_std_init), (self.action_dim,))

@@ -66,4 +66,9 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
 
     loaded = load_policy(path)
     name = "shipped default" if spec is None else str(spec)
-    return name, loaded.deterministic_policy_fn()
+    fn = loaded.deterministic_policy_fn()
+    # What the policy observes beyond the thesis's scan (its LiDAR history): every evaluation env needs it.
+    from quadjax.env import observation_options
+
+    fn.env_options = observation_options(loaded.config.env_overrides)  # type: ignore[attr-defined]
+    return name, fn

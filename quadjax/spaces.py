@@ -6,6 +6,9 @@ evaluation, the benchmarks -- reads it from here (or from `quadjax.env.QuadEnv.o
 
 * ``"lidar"``: the (NUM_ELEVATION, NUM_AZIMUTH) closeness image of `quadjax.lidar`, in [0, 1] (eq 3.30);
 * ``"nav"``: the NAV_DIM navigation values of eq 3.28-3.29, in the order of `NAV_FIELDS`, unbounded;
+* ``"lidar_past"`` (only with ``EnvParams.lidar_history`` = K > 1, not in the thesis): the K - 1 earlier
+  closeness images (K - 1, NUM_ELEVATION, NUM_AZIMUTH), ``lidar_history_stride`` agent steps apart, the most
+  recent first (`quadjax.env.QuadEnv.observe`);
 * action: (c_n, c_b) / action scale in [-1, 1]^ACTION_DIM (eq 3.26-3.27, `quadjax.action`).
 """
 
@@ -49,11 +52,21 @@ class Box:
         return bool(x.shape[x.ndim - n :] == self.shape and np.all((x >= self.low) & (x <= self.high)))
 
 
-#: Observation space of `quadjax.env.QuadEnv`: one `Box` per observation key.
-OBSERVATION_SPACE: dict[str, Box] = {
-    "lidar": Box((NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0),
-    "nav": Box((NAV_DIM,), -np.inf, np.inf),
-}
+
+
+def observation_space(lidar_history: int = 1) -> dict[str, Box]:
+    """Observation space of `quadjax.env.QuadEnv` with ``lidar_history`` stacked scans (1: the thesis's)."""
+    space = {
+        "lidar": Box((NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0),
+        "nav": Box((NAV_DIM,), -np.inf, np.inf),
+    }
+    if lidar_history > 1:
+        space["lidar_past"] = Box((lidar_history - 1, NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0)
+    return space
+
+
+#: Observation space of the thesis's `quadjax.env.QuadEnv`: one `Box` per observation key.
+OBSERVATION_SPACE: dict[str, Box] = observation_space(1)
 #: Action space of `quadjax.env.QuadEnv` (the waypoint's lateral offset over the action scale).
 ACTION_SPACE = Box((ACTION_DIM,), -1.0, 1.0)
 

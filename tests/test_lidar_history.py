@@ -1,0 +1,126 @@
+"""LiDAR history (`quadjax.env.EnvParams.lidar_history`): the earlier scans in the observation, their encoder
+channels, and the policy's history reaching every evaluation env.
+
+The reference is the thesis env itself: flown with the same keys and actions it produces the same scans, so
+the history env's ``"lidar_past"`` must be exactly the thesis env's ``"lidar"`` of ``stride``, ``2 stride``,
+... agent steps before (the first scan before the episode has that many).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from quadjax import env as qenv
+from quadjax import ppo
+from quadjax import scenarios as qscen
+from quadjax.config import ConfigError, TrainConfig
+from quadjax.networks import LidarEncoder, example_obs
+
+K, STRIDE = 3, 2
+# A straight path past two spheres 6-20 m ahead: the scan changes at every agent step.
+WORLD = qscen.fixed_spec([[0, 0, 0], [30, 0, 0], [60, 0, 0]], [[12.0, 6.0, 0.0], [22.0, -5.0, 2.0]], [2.0, 3.0], 0.0)
+PLAIN = qenv.make(WORLD)
+HIST = qenv.make(WORLD, lidar_history=K, lidar_history_stride=STRIDE)
+
+
+def _fly(env, steps: int = 9, max_sim_steps: int | None = None):
+    params = env.default_params if max_sim_steps is None else env.default_params.replace(max_sim_steps=max_sim_steps)
+    key = jax.random.PRNGKey(5)
+    obs, state = env.reset(key, params)
+    step = jax.jit(env.step)
+    out = [obs]
+    for t in range(steps):
+        action = jnp.asarray([0.8 * np.sin(0.7 * t), -0.5])
+        obs, state, *_ = step(jax.random.fold_in(key, t), state, action, params)
+        out.append(obs)
+    return out
+
+
+def test_history_frames_are_the_scans_stride_steps_apart_and_the_rest_unchanged():
+    plain, hist = _fly(PLAIN), _fly(HIST)
+    scans = [np.asarray(o["lidar"]) for o in plain]
+    assert len({s.tobytes() for s in scans}) == len(scans)  # every scan differs: the check below can fail
+    for t, (p, h) in enumerate(zip(plain, hist, strict=True)):
+        assert "lidar_past" not in p
+        np.testing.assert_array_equal(h["lidar"], p["lidar"])
+        np.testing.assert_array_equal(h["nav"], p["nav"])
+        expected = np.stack([scans[max(t - STRIDE * j, 0)] for j in range(1, K)])
+        np.testing.assert_array_equal(np.asarray(h["lidar_past"]), expected)
+    assert HIST.observation_shapes == {"lidar": (15, 15), "nav": (12,), "lidar_past": (K - 1, 15, 15)}
+    assert PLAIN.observation_shapes == {"lidar": (15, 15), "nav": (12,)}
+    _, state = PLAIN.reset(jax.random.PRNGKey(0), PLAIN.default_params)
+    assert state.lidar_past is None  # the thesis env carries none of it
+
+
+def test_auto_reset_restarts_the_history_from_the_new_first_scan():
+    """max_sim_steps 20 (2 agent steps): every second step is a time-out and an auto-reset."""
+    for t, obs in enumerate(_fly(HIST, steps=6, max_sim_steps=20)):
+        since_reset = t % 2
+        past = np.asarray(obs["lidar_past"])
+        if since_reset == 0:  # a fresh episode: every earlier scan is its first
+            np.testing.assert_array_equal(past, np.broadcast_to(np.asarray(obs["lidar"]), past.shape))
+
+
+@pytest.mark.parametrize(("overrides", "field"), [
+    ({"lidar_history": 0}, "lidar_history"),
+    ({"lidar_history": 17}, "lidar_history"),
+    ({"lidar_history": 2.5}, "lidar_history"),
+    ({"lidar_history": 2, "lidar_history_stride": 0}, "lidar_history_stride"),
+])
+def test_bad_history_options_name_the_field(overrides, field):
+    with pytest.raises(ValueError, match=field):
+        qenv.make_params("intermediate", **overrides)
+
+
+def test_the_encoder_reads_the_history_as_input_channels():
+    """Channel 0 is the current scan (the thesis's single-channel conv when there is no history); each earlier
+    scan is one more input channel of the first conv layer, and changing it changes the features."""
+    enc = LidarEncoder(dense_features=0)
+    rng = np.random.default_rng(0)
+    scan = jnp.asarray(rng.random((4, 15, 15)), jnp.float32)
+    past = jnp.asarray(rng.random((4, K - 1, 15, 15)), jnp.float32)
+    params = enc.init(jax.random.PRNGKey(0), scan, past)
+    assert params["params"]["conv_0"]["kernel"].shape == (5, 5, K, 1)
+    kernel = params["params"]["conv_0"]["kernel"]
+    only_now = jax.tree.map(lambda x: x, params)
+    only_now["params"]["conv_0"]["kernel"] = kernel.at[:, :, 1:].set(0.0)
+    single = {"params": {"conv_0": {"kernel": kernel[:, :, :1], "bias": params["params"]["conv_0"]["bias"]}}}
+    np.testing.assert_allclose(enc.apply(only_now, scan, past), enc.apply(single, scan), rtol=1e-6, atol=1e-6)
+    moved = enc.apply(params, scan, past.at[:, 1].set(0.0))
+    assert np.max(np.abs(np.asarray(moved - enc.apply(params, scan, past)))) > 1e-3
+
+
+def test_a_history_policy_trains_loads_and_is_given_its_history_at_evaluation(tmp_path):
+    """The run's config carries the history; `load_policy_fn` hands it to evaluate.py's envs
+    (`policy.env_options`), and the policy's actions are the network's on history observations."""
+    from quadjax import checkpoint as ckpt
+    from quadjax.normalization import normalize_obs, obs_norm_init
+    from quadjax.policy import load_policy_fn
+
+    overrides = {"lidar_history": K, "lidar_history_stride": STRIDE}
+    config = TrainConfig(env_overrides=overrides, log_std_init=-1.0).validate()
+    env = ppo.make_env(config)
+    assert env.observation_shapes["lidar_past"] == (K - 1, 15, 15)
+    network = ppo.make_network(config)
+    params = network.init(jax.random.PRNGKey(3), example_obs((1,), env.observation_space))
+    run = tmp_path / "history_run"
+    run.mkdir()
+    ckpt.save_policy(run / ckpt.POLICY_FILE, config, params, obs_norm_init(env.observation_shapes), update=1,
+                     agent_steps=1)
+    _, policy = load_policy_fn(str(run))
+    assert policy.env_options == overrides
+    obs = _fly(qenv.make("intermediate", **policy.env_options), steps=1)[-1]
+    mean, _, _ = network.apply(params, normalize_obs(obs_norm_init(env.observation_shapes), obs, config.obs_norm,
+                                                     config.obs_clip))
+    np.testing.assert_allclose(np.asarray(policy(obs, jax.random.PRNGKey(0))), np.clip(np.asarray(mean), -1, 1),
+                               rtol=1e-6, atol=1e-6)
+    _, thesis_policy = load_policy_fn(None)  # the shipped policy observes the thesis's single scan
+    assert thesis_policy.env_options == {}
+
+
+def test_only_the_cnn_encoder_takes_a_history():
+    with pytest.raises(ConfigError, match="encoder"):
+        TrainConfig(encoder="pointnet", env_overrides={"lidar_history": 2}).validate()
