@@ -98,6 +98,7 @@ def bench_train(
     scenario: str | None = None,
     num_seeds: int = 1,
     devices: int | None = None,
+    config: Any = None,
 ) -> dict:
     """Full PPO iterations (rollout + GAE + epochs of minibatch updates) of the training program.
 
@@ -106,14 +107,16 @@ def bench_train(
     train.py calls; ``init_s`` covers building the initial runner state); after one warm-up update,
     ``updates`` updates are timed. ``num_seeds`` seeds run vmapped and the env batch is sharded over
     ``devices`` devices (default all) exactly as in train.py; ``agent_steps_per_s`` counts all seeds.
+    ``config`` (a `TrainConfig`) replaces ``config_file``.
     """
     from pathlib import Path
 
     from quadjax import ppo, scaling
     from quadjax.config import TrainConfig, default_config_path, load_yaml
 
-    path = Path(config_file) if config_file else default_config_path()
-    config = load_yaml(path) if path else TrainConfig()
+    if config is None:  # a `TrainConfig` given directly (e.g. scripts/profile_training.py's variants) wins
+        path = Path(config_file) if config_file else default_config_path()
+        config = load_yaml(path) if path else TrainConfig()
     changes: dict = {"num_envs": num_envs}
     if num_steps is not None:
         changes["num_steps"] = num_steps

@@ -46,7 +46,9 @@ Obs = dict[str, jax.Array]
 MAX_LIDAR_HISTORY = 16  # EnvParams.lidar_history: at most this many stacked scans
 #: `EnvParams` fields that define what the policy observes: a trained policy's own values of them travel with
 #: it to every evaluation world (`observation_options`).
-OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride")
+OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride", "critic_spheres")
+MAX_CRITIC_SPHERES = 64  # EnvParams.critic_spheres: at most this many
+CRITIC_CLIP = 4.0  # critic_spheres: body-frame centres beyond 4 lidar ranges (100 m) are clipped there
 
 
 class StepInfo(TypedDict):
@@ -97,6 +99,10 @@ class EnvParams:
     # K = 1 (the default) is the thesis's single scan and compiles none of it.
     lidar_history: int = struct.field(pytree_node=False, default=1)
     lidar_history_stride: int = struct.field(pytree_node=False, default=1)
+    # Privileged critic (not in the thesis): the observation adds the N spheres nearest the quadcopter
+    # (``"critic_spheres"``, `critic_spheres`), which only the value network reads (`quadjax.networks`);
+    # the actor still sees only the LiDAR and the navigation vector. 0 (the default) compiles none of it.
+    critic_spheres: int = struct.field(pytree_node=False, default=0)
     # Domain randomisation (`quadjax.perturb`): None compiles none of it (the thesis's perfect world).
     perturb: qperturb.Perturbations | None = None
 
@@ -121,6 +127,7 @@ class EnvParams:
                 raise ValueError(f"EnvParams.{name} = {getattr(self, name)!r}: must be an integer")
         check_range(o, "lidar_history", self.lidar_history, 1, MAX_LIDAR_HISTORY)
         check_range(o, "lidar_history_stride", self.lidar_history_stride, 1, 100)
+        check_range(o, "critic_spheres", self.critic_spheres, 0, MAX_CRITIC_SPHERES)
         w = np.asarray(self.scenario_weights)
         if w.ndim != 1 or w.size < 1 or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
             raise ValueError(f"EnvParams.scenario_weights = {w.tolist()} must be finite, >= 0, not all zero")
@@ -152,6 +159,24 @@ class EnvState:
     lidar_past: jax.Array | None = None
 
 
+def critic_spheres(state: EnvState, params: EnvParams) -> jax.Array:
+    """The privileged critic's view, (``params.critic_spheres``, 5): for the spheres whose surfaces are
+    nearest the quadcopter (current positions, so moving spheres too), nearest first, the centre in the body
+    frame (R^T (c - p)) and the radius, both over ``lidar_range_m`` (the centre clipped to +-CRITIC_CLIP), and
+    1; empty slots are all zero."""
+    count = params.critic_spheres
+    world, pos = state.world, state.quad[0:3]
+    gap = jnp.where(world.mask, jnp.linalg.norm(world.centers - pos, axis=-1) - world.radii, jnp.inf)
+    k = min(count, gap.shape[0])
+    _, idx = jax.lax.top_k(-gap, k)
+    rot = rotation_matrix(state.quad[3:6])
+    rel = jnp.clip((world.centers[idx] - pos) @ rot / params.lidar_range_m, -CRITIC_CLIP, CRITIC_CLIP)
+    valid = world.mask[idx]
+    feats = jnp.concatenate([rel, world.radii[idx, None] / params.lidar_range_m, jnp.ones((k, 1))], axis=-1)
+    feats = jnp.where(valid[:, None] & jnp.isfinite(feats), feats, 0.0).astype(jnp.float32)
+    return jnp.pad(feats, ((0, count - k), (0, 0)))
+
+
 def _where_tree(cond: jax.Array, a, b):
     return jax.tree.map(lambda x, y: jnp.where(cond, x, y), a, b)
 
@@ -175,7 +200,8 @@ class QuadEnv:
     @property
     def observation_space(self) -> dict[str, qspaces.Box]:
         """The declared observation space (`quadjax.spaces.observation_space` of the default params)."""
-        return qspaces.observation_space(self._default_params.lidar_history)
+        p = self._default_params
+        return qspaces.observation_space(p.lidar_history, p.critic_spheres)
 
     @property
     def action_space(self) -> qspaces.Box:
@@ -206,6 +232,8 @@ class QuadEnv:
         if params.lidar_history > 1:  # static
             stride = params.lidar_history_stride
             obs["lidar_past"] = state.lidar_past[stride - 1 :: stride].astype(jnp.float32)
+        if params.critic_spheres > 0:  # static
+            obs["critic_spheres"] = critic_spheres(state, params)
         return obs
 
     def _scan(self, quad: jax.Array, world: qscen.World, params: EnvParams,

@@ -167,7 +167,8 @@ class MLP(nn.Module):
 class ActorCritic(nn.Module):
     """Gaussian actor and value critic on ``{"lidar": (..., NUM_ELEVATION, NUM_AZIMUTH), "nav": (..., NAV_DIM)}``
     observations (`quadjax.spaces`), plus ``"lidar_past"`` (..., K - 1, NUM_ELEVATION, NUM_AZIMUTH) with a
-    LiDAR history (extra input channels of the cnn encoder).
+    LiDAR history (extra input channels of the cnn encoder) and ``"critic_spheres"`` (..., N, 5) for a
+    privileged critic (flattened into the value network's input only; the actor never reads it).
 
     Returns ``(action_mean (..., action_dim), log_std (action_dim,), value (...))``. The log-std is a free,
     state-independent parameter (Stable-Baselines3's ``DiagGaussianDistribution``). With
@@ -219,6 +220,9 @@ class ActorCritic(nn.Module):
         else:
             actor_in = jnp.concatenate([self._encode("actor_encoder", lidar, past), nav], axis=-1)
             critic_in = jnp.concatenate([self._encode("critic_encoder", lidar, past), nav], axis=-1)
+        if "critic_spheres" in obs:  # privileged critic: the value network alone reads the spheres
+            spheres = obs["critic_spheres"]
+            critic_in = jnp.concatenate([critic_in, spheres.reshape((*spheres.shape[:-2], -1))], axis=-1)
         mean = MLP(tuple(self.actor_hidden), self.action_dim, 0.01, self.activation, name="actor")(actor_in)
         value = MLP(tuple(self.critic_hidden), 1, 1.0, self.activation, name="critic")(critic_in)[..., 0]
         log_std = self.param("log_std", nn.initializers.constant(self.log_std_init), (self.action_dim,))

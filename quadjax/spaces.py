@@ -9,6 +9,8 @@ evaluation, the benchmarks -- reads it from here (or from `quadjax.env.QuadEnv.o
 * ``"lidar_past"`` (only with ``EnvParams.lidar_history`` = K > 1, not in the thesis): the K - 1 earlier
   closeness images (K - 1, NUM_ELEVATION, NUM_AZIMUTH), ``lidar_history_stride`` agent steps apart, the most
   recent first (`quadjax.env.QuadEnv.observe`);
+* ``"critic_spheres"`` (only with ``EnvParams.critic_spheres`` = N > 0, not in the thesis): the N spheres
+  nearest the quadcopter, (N, CRITIC_SPHERE_FEATURES), read by the value network only (a privileged critic);
 * action: (c_n, c_b) / action scale in [-1, 1]^ACTION_DIM (eq 3.26-3.27, `quadjax.action`).
 """
 
@@ -54,14 +56,20 @@ class Box:
 
 
 
-def observation_space(lidar_history: int = 1) -> dict[str, Box]:
-    """Observation space of `quadjax.env.QuadEnv` with ``lidar_history`` stacked scans (1: the thesis's)."""
+CRITIC_SPHERE_FEATURES = 5  # body-frame centre (3), radius, 1 (`quadjax.env.critic_spheres`)
+
+
+def observation_space(lidar_history: int = 1, critic_spheres: int = 0) -> dict[str, Box]:
+    """Observation space of `quadjax.env.QuadEnv` with ``lidar_history`` stacked scans (1: the thesis's)
+    and ``critic_spheres`` privileged spheres for the value network (0: none)."""
     space = {
         "lidar": Box((NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0),
         "nav": Box((NAV_DIM,), -np.inf, np.inf),
     }
     if lidar_history > 1:
         space["lidar_past"] = Box((lidar_history - 1, NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0)
+    if critic_spheres > 0:
+        space["critic_spheres"] = Box((critic_spheres, CRITIC_SPHERE_FEATURES), -np.inf, np.inf)
     return space
 
 

@@ -1,9 +1,10 @@
-"""LiDAR history (`quadjax.env.EnvParams.lidar_history`): the earlier scans in the observation, their encoder
-channels, and the policy's history reaching every evaluation env.
+"""Observation options beyond the thesis (`quadjax.env.OBSERVATION_OPTIONS`): the LiDAR history
+(`EnvParams.lidar_history`: the earlier scans in the observation, their encoder channels, the policy's history
+reaching every evaluation env) and the privileged critic's spheres (`EnvParams.critic_spheres`).
 
-The reference is the thesis env itself: flown with the same keys and actions it produces the same scans, so
-the history env's ``"lidar_past"`` must be exactly the thesis env's ``"lidar"`` of ``stride``, ``2 stride``,
-... agent steps before (the first scan before the episode has that many).
+For the history, the reference is the thesis env itself: flown with the same keys and actions it produces
+the same scans, so the history env's ``"lidar_past"`` must be exactly the thesis env's ``"lidar"`` of
+``stride``, ``2 stride``, ... agent steps before (the first scan before the episode has that many).
 """
 
 from __future__ import annotations
@@ -124,3 +125,43 @@ def test_a_history_policy_trains_loads_and_is_given_its_history_at_evaluation(tm
 def test_only_the_cnn_encoder_takes_a_history():
     with pytest.raises(ConfigError, match="encoder"):
         TrainConfig(encoder="pointnet", env_overrides={"lidar_history": 2}).validate()
+
+
+def test_critic_spheres_are_the_nearest_surfaces_in_the_body_frame_against_numpy():
+    """`quadjax.env.critic_spheres` against a brute-force NumPy sort of every sphere by surface distance."""
+    env = qenv.make("expert", critic_spheres=8)
+    for seed in range(3):
+        obs, state = env.reset(jax.random.PRNGKey(seed), env.default_params)
+        obs, state, *_ = jax.jit(env.step)(jax.random.PRNGKey(9), state, jnp.asarray([0.4, -0.3]),
+                                           env.default_params)
+        w = state.world
+        c, r, m = np.asarray(w.centers, np.float64), np.asarray(w.radii, np.float64), np.asarray(w.mask)
+        p, euler = np.asarray(state.quad[0:3], np.float64), np.asarray(state.quad[3:6], np.float64)
+        phi, theta, psi = euler
+        rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
+        ry = np.array([[np.cos(theta), 0, np.sin(theta)], [0, 1, 0], [-np.sin(theta), 0, np.cos(theta)]])
+        rx = np.array([[1, 0, 0], [0, np.cos(phi), -np.sin(phi)], [0, np.sin(phi), np.cos(phi)]])
+        rot = rz @ ry @ rx  # body to world (eq 2.2)
+        order = [i for i in np.argsort(np.linalg.norm(c - p, axis=1) - r) if m[i]][:8]
+        expected = np.zeros((8, 5))
+        for row, i in enumerate(order):
+            expected[row, :3] = np.clip(rot.T @ (c[i] - p) / 25.0, -4.0, 4.0)
+            expected[row, 3:] = r[i] / 25.0, 1.0
+        assert len(order) == int(m.sum()) == 6  # expert: six spheres, two empty slots
+        np.testing.assert_allclose(np.asarray(obs["critic_spheres"]), expected, atol=2e-5)
+
+
+def test_only_the_value_network_reads_the_critic_spheres():
+    config = TrainConfig(env_overrides={"critic_spheres": 4}).validate()
+    env = ppo.make_env(config)
+    network = ppo.make_network(config)
+    params = network.init(jax.random.PRNGKey(0), example_obs((1,), env.observation_space))
+    obs, _ = env.reset(jax.random.PRNGKey(1), env.default_params)
+    mean, _, value = network.apply(params, obs)
+    moved = dict(obs, critic_spheres=obs["critic_spheres"] + 0.5)
+    mean2, _, value2 = network.apply(params, moved)
+    np.testing.assert_array_equal(np.asarray(mean), np.asarray(mean2))  # the actor: LiDAR and nav only
+    assert abs(float(value - value2)) > 1e-4
+    assert params["params"]["critic"]["hidden_0"]["kernel"].shape[0] == 32 + 12 + 4 * 5
+    with pytest.raises(ValueError, match="critic_spheres"):
+        qenv.make_params("intermediate", critic_spheres=-1)
