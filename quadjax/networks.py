@@ -106,6 +106,8 @@ class StridedConv(nn.Module):
                 tap = x[:, i : i + s * (rows - 1) + 1 : s, j : j + s * (cols - 1) + 1 : s, :]
                 if c_in == 1 and self.features == 1:
                     out = out + tap * kernel[i, j, 0, 0]
+                elif self.features == 1:  # several input channels (a LiDAR history): still one fused pass
+                    out = out + jnp.sum(tap * kernel[i, j, :, 0], axis=-1, keepdims=True)
                 else:
                     out = out + tap @ kernel[i, j]
         return out
