@@ -80,6 +80,19 @@ def circular_pad(x: jax.Array, pad: int, wrap_rows: bool = True) -> jax.Array:
     return jnp.pad(x, ((0, 0), (pad, pad), (0, 0), (0, 0)), mode="wrap" if wrap_rows else "constant")
 
 
+def tap_selection(height: int, width: int, k: int, s: int) -> np.ndarray:
+    """(k k, height width, rows cols) 0/1 matrices: entry [t, p, q] = 1 where kernel tap t = (i, j) reads
+    input pixel p for output pixel q of a VALID, stride-s conv (`StridedConv.as_matmul`)."""
+    rows, cols = (height - k) // s + 1, (width - k) // s + 1
+    select = np.zeros((k * k, height * width, rows * cols), np.float32)
+    for i in range(k):
+        for j in range(k):
+            for r in range(rows):
+                for c in range(cols):
+                    select[i * k + j, (s * r + i) * width + s * c + j, r * cols + c] = 1.0
+    return select
+
+
 class StridedConv(nn.Module):
     """VALID 2-D convolution, computed as a sum of ``kernel_size**2`` strided slices times the kernel taps.
 
@@ -91,6 +104,10 @@ class StridedConv(nn.Module):
     features: int
     kernel_size: int = 5
     stride: int = 2
+    # One input and one output channel only: the conv as one matmul, x (B, H W) @ W (H W, rows cols) with W =
+    # sum over taps of kernel tap x a fixed 0/1 tap-selection matrix. The same linear map (to float32
+    # rounding); on CPU a large batch (the K scans of a LiDAR history) runs several times faster this way.
+    as_matmul: bool = False
 
     @nn.compact
     def __call__(self, x: jax.Array) -> jax.Array:
@@ -100,14 +117,17 @@ class StridedConv(nn.Module):
         bias = self.param("bias", nn.initializers.zeros, (self.features,))
         rows = (x.shape[1] - k) // s + 1
         cols = (x.shape[2] - k) // s + 1
+        if self.as_matmul and c_in == 1 and self.features == 1:
+            select = tap_selection(x.shape[1], x.shape[2], k, s)  # (k k, H W, rows cols), a constant
+            weights = jnp.tensordot(kernel.reshape(k * k), select, axes=1)
+            out = x.reshape((x.shape[0], -1)) @ weights + bias[0]
+            return out.reshape((x.shape[0], rows, cols, 1))
         out = bias
         for i in range(k):
             for j in range(k):
                 tap = x[:, i : i + s * (rows - 1) + 1 : s, j : j + s * (cols - 1) + 1 : s, :]
                 if c_in == 1 and self.features == 1:
                     out = out + tap * kernel[i, j, 0, 0]
-                elif self.features == 1:  # several input channels (a LiDAR history): still one fused pass
-                    out = out + jnp.sum(tap * kernel[i, j, :, 0], axis=-1, keepdims=True)
                 else:
                     out = out + tap @ kernel[i, j]
         return out
@@ -131,18 +151,22 @@ class LidarEncoder(nn.Module):
     @nn.compact
     def __call__(self, lidar: jax.Array, past: jax.Array | None = None) -> jax.Array:
         """``lidar`` (..., rows, cols); ``past`` (..., K - 1, rows, cols), the LiDAR history of
-        `quadjax.env.EnvParams.lidar_history`, enters as K - 1 more input channels of the first conv layer."""
+        `quadjax.env.EnvParams.lidar_history`: every scan goes through the same conv stack (one scan at a
+        time: on CPU the single-channel conv is one fused pass, several input channels cost 4x more), and the
+        dense layer reads the K scans' conv features side by side (current scan first)."""
         batch_shape = lidar.shape[:-2]
         x = lidar.reshape((-1, *lidar.shape[-2:], 1))
+        frames = 1
         if past is not None:
-            past = jnp.moveaxis(past.reshape((-1, *past.shape[-3:])), 1, -1)  # (B, rows, cols, K - 1)
-            x = jnp.concatenate([x, past], axis=-1)
+            frames = 1 + past.shape[-3]
+            past = past.reshape((-1, *past.shape[-3:]))  # (B, K - 1, rows, cols)
+            x = jnp.concatenate([x[:, None, :, :, 0], past], axis=1).reshape((-1, *lidar.shape[-2:], 1))
         for i, features in enumerate(self.conv_features):
             if i > 0:
                 x = ACTIVATIONS[self.conv_activation](x)
             x = circular_pad(x, self.kernel_size // 2, self.wrap_elevation)
-            x = StridedConv(features, self.kernel_size, self.stride, name=f"conv_{i}")(x)
-        x = x.reshape((x.shape[0], -1))
+            x = StridedConv(features, self.kernel_size, self.stride, as_matmul=frames > 1, name=f"conv_{i}")(x)
+        x = x.reshape((x.shape[0] // frames, -1))  # (B, K * conv features): scan k's features in block k
         if self.dense_features > 0:
             x = nn.relu(
                 nn.Dense(self.dense_features, kernel_init=orthogonal(np.sqrt(2.0)), name="dense")(x)
@@ -169,8 +193,9 @@ class MLP(nn.Module):
 class ActorCritic(nn.Module):
     """Gaussian actor and value critic on ``{"lidar": (..., NUM_ELEVATION, NUM_AZIMUTH), "nav": (..., NAV_DIM)}``
     observations (`quadjax.spaces`), plus ``"lidar_past"`` (..., K - 1, NUM_ELEVATION, NUM_AZIMUTH) with a
-    LiDAR history (extra input channels of the cnn encoder) and ``"critic_spheres"`` (..., N, 5) for a
-    privileged critic (flattened into the value network's input only; the actor never reads it).
+    LiDAR history (each scan through the cnn encoder's conv, the features side by side) and
+    ``"critic_spheres"`` (..., N, 5) for a privileged critic (flattened into the value network's input only;
+    the actor never reads it).
 
     Returns ``(action_mean (..., action_dim), log_std (action_dim,), value (...))``. The log-std is a free,
     state-independent parameter (Stable-Baselines3's ``DiagGaussianDistribution``). With

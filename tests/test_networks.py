@@ -72,10 +72,10 @@ def test_output_shapes_for_any_batch_shape(batch):
     np.testing.assert_array_equal(np.asarray(log_std), 0.0)
 
 
-@pytest.mark.parametrize(("c_in", "features"), [(2, 3), (4, 1)])  # (4, 1): a LiDAR history's channels
-def test_strided_conv_equals_flax_conv(c_in, features):
+@pytest.mark.parametrize(("c_in", "features", "as_matmul"), [(2, 3, False), (4, 1, False), (1, 1, True)])
+def test_strided_conv_equals_flax_conv(c_in, features, as_matmul):
     x = jax.random.normal(jax.random.PRNGKey(0), (3, 19, 19, c_in))
-    conv = StridedConv(features, 5, 2)
+    conv = StridedConv(features, 5, 2, as_matmul=as_matmul)
     params = conv.init(jax.random.PRNGKey(1), x)
     ref = nn.Conv(features, (5, 5), strides=(2, 2), padding="VALID").apply(params, x)
     np.testing.assert_allclose(np.asarray(conv.apply(params, x)), np.asarray(ref), atol=1e-5)

@@ -76,20 +76,29 @@ def test_bad_history_options_name_the_field(overrides, field):
         qenv.make_params("intermediate", **overrides)
 
 
-def test_the_encoder_reads_the_history_as_input_channels():
-    """Channel 0 is the current scan (the thesis's single-channel conv when there is no history); each earlier
-    scan is one more input channel of the first conv layer, and changing it changes the features."""
-    enc = LidarEncoder(dense_features=0)
+def test_the_encoder_convolves_every_scan_alike_and_the_dense_layer_reads_them_side_by_side():
+    """Each earlier scan goes through the same conv as the current one (the thesis's single-channel conv);
+    the conv features of the K scans are concatenated, current scan first, before the dense layer, so with
+    the dense weights of the earlier scans zeroed the encoder is the single-scan encoder, and changing an
+    earlier scan changes the features."""
+    enc = LidarEncoder()
     rng = np.random.default_rng(0)
     scan = jnp.asarray(rng.random((4, 15, 15)), jnp.float32)
     past = jnp.asarray(rng.random((4, K - 1, 15, 15)), jnp.float32)
     params = enc.init(jax.random.PRNGKey(0), scan, past)
-    assert params["params"]["conv_0"]["kernel"].shape == (5, 5, K, 1)
-    kernel = params["params"]["conv_0"]["kernel"]
+    assert params["params"]["conv_0"]["kernel"].shape == (5, 5, 1, 1)
+    dense = params["params"]["dense"]["kernel"]
+    assert dense.shape == (K * 64, 32)
     only_now = jax.tree.map(lambda x: x, params)
-    only_now["params"]["conv_0"]["kernel"] = kernel.at[:, :, 1:].set(0.0)
-    single = {"params": {"conv_0": {"kernel": kernel[:, :, :1], "bias": params["params"]["conv_0"]["bias"]}}}
+    only_now["params"]["dense"]["kernel"] = dense.at[64:].set(0.0)
+    single = jax.tree.map(lambda x: x, params)
+    single["params"]["dense"]["kernel"] = dense[:64]
     np.testing.assert_allclose(enc.apply(only_now, scan, past), enc.apply(single, scan), rtol=1e-6, atol=1e-6)
+    conv_only = LidarEncoder(dense_features=0)
+    conv_params = {"params": {"conv_0": params["params"]["conv_0"]}}
+    features = np.asarray(conv_only.apply(conv_params, scan, past)).reshape(4, K, 64)
+    for k, frame in enumerate([scan, past[:, 0], past[:, 1]]):
+        np.testing.assert_allclose(features[:, k], np.asarray(conv_only.apply(conv_params, frame)), atol=1e-6)
     moved = enc.apply(params, scan, past.at[:, 1].set(0.0))
     assert np.max(np.abs(np.asarray(moved - enc.apply(params, scan, past)))) > 1e-3
 
