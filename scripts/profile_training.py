@@ -1,6 +1,6 @@
 """Where one PPO update of the default config spends its time (issue 14; docs/performance.md).
 
-    python scripts/profile_training.py --json results/issue14/profile.json
+    python scripts/profile_training.py --json results/issue14/profile.json   [--config C]
 
 Decomposition by compiled variants of the real program, each timed after its warm-up (medians of
 ``--repeats``):
@@ -50,11 +50,12 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--json", default=None, help="write the figures here")
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--config", default=None, help="training config (default: configs/default.yaml)")
     a = p.parse_args()
-    config = load_yaml(default_config_path())
+    config = load_yaml(a.config or default_config_path())
     n, steps = config.num_envs, config.num_steps
     per_update = n * steps
-    out: dict = {"config": str(default_config_path()), "num_envs": n, "num_steps": steps,
+    out: dict = {"config": str(a.config or default_config_path()), "num_envs": n, "num_steps": steps,
                  "num_epochs": config.num_epochs, "num_minibatches": config.num_minibatches,
                  "device": benchmark._device(), "repeats": a.repeats}
 
@@ -72,8 +73,9 @@ def main() -> None:
     out["distillation_s"] = t4 - t_nobc
 
     env = ppo.make_env(config)
-    env_run = benchmark.bench_env(n, scenario=dict(config.scenario), agent_steps=steps, repeats=a.repeats)
-    sim_run = benchmark.bench_sim(n, scenario=dict(config.scenario), agent_steps=steps, repeats=a.repeats)
+    mixture = config.scenario if isinstance(config.scenario, str) else dict(config.scenario)
+    env_run = benchmark.bench_env(n, scenario=mixture, agent_steps=steps, repeats=a.repeats)
+    sim_run = benchmark.bench_sim(n, scenario=mixture, agent_steps=steps, repeats=a.repeats)
     out["env_s"] = per_update / env_run["agent_steps_per_s"]
     out["sim_s"] = per_update / sim_run["agent_steps_per_s"]
 
