@@ -44,9 +44,10 @@ from quadjax.params import ControllerGains, QuadParams, check_range
 
 Obs = dict[str, jax.Array]
 MAX_LIDAR_HISTORY = 16  # EnvParams.lidar_history: at most this many stacked scans
-#: `EnvParams` fields that define what the policy observes: a trained policy's own values of them travel with
-#: it to every evaluation world (`observation_options`).
-OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride", "critic_spheres")
+#: `EnvParams` fields that define what the policy's actor observes: a trained policy's own values of them
+#: travel with it to every evaluation world (`observation_options`). ``critic_spheres`` is not among them: only
+#: the value network reads those, and a policy runs without them (`quadjax.networks.ActorCritic`).
+OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride")
 MAX_CRITIC_SPHERES = 64  # EnvParams.critic_spheres: at most this many
 CRITIC_CLIP = 4.0  # critic_spheres: body-frame centres beyond 4 lidar ranges (100 m) are clipped there
 
@@ -122,7 +123,7 @@ class EnvParams:
         check_range(o, "max_sim_steps", self.max_sim_steps, 1, 10**9)
         check_range(o, "max_offset_feedforward_mps2", self.max_offset_feedforward_mps2, 0.0, 100.0)
         check_range(o, "sim_substeps", self.sim_substeps, 1, 1000)
-        for name in OBSERVATION_OPTIONS:
+        for name in (*OBSERVATION_OPTIONS, "critic_spheres"):
             if isinstance(getattr(self, name), bool) or not isinstance(getattr(self, name), int):
                 raise ValueError(f"EnvParams.{name} = {getattr(self, name)!r}: must be an integer")
         check_range(o, "lidar_history", self.lidar_history, 1, MAX_LIDAR_HISTORY)

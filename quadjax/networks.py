@@ -30,7 +30,7 @@ import numpy as np
 from flax import linen as nn
 
 from quadjax.action import ACTION_DIM
-from quadjax.spaces import Box, zeros_obs
+from quadjax.spaces import CRITIC_SPHERE_FEATURES, Box, zeros_obs
 
 ACTIVATIONS: dict[str, Callable[[jax.Array], jax.Array]] = {
     "tanh": jnp.tanh,
@@ -215,6 +215,10 @@ class ActorCritic(nn.Module):
     action_dim: int = ACTION_DIM
     log_std_init: float = 0.0
     encoder: str = "cnn"  # `quadjax.registry.ENCODERS` name
+    # privileged critic: the value network's input also holds this many spheres (`quadjax.env.critic_spheres`);
+    # an observation without ``"critic_spheres"`` (the thesis's, at evaluation) gives it zeros instead: the
+    # actor never reads them, so the policy's actions are exact, only the value is not meaningful then
+    critic_spheres: int = 0
     encoder_options: tuple[tuple[str, Any], ...] = ()  # (field, value) pairs of the selected encoder
 
     def _encoder(self, name: str) -> nn.Module:
@@ -247,8 +251,10 @@ class ActorCritic(nn.Module):
         else:
             actor_in = jnp.concatenate([self._encode("actor_encoder", lidar, past), nav], axis=-1)
             critic_in = jnp.concatenate([self._encode("critic_encoder", lidar, past), nav], axis=-1)
-        if "critic_spheres" in obs:  # privileged critic: the value network alone reads the spheres
-            spheres = obs["critic_spheres"]
+        spheres = obs.get("critic_spheres")
+        if spheres is None and self.critic_spheres > 0:
+            spheres = jnp.zeros((*nav.shape[:-1], self.critic_spheres, CRITIC_SPHERE_FEATURES), nav.dtype)
+        if spheres is not None:  # privileged critic: the value network alone reads the spheres
             critic_in = jnp.concatenate([critic_in, spheres.reshape((*spheres.shape[:-2], -1))], axis=-1)
         mean = MLP(tuple(self.actor_hidden), self.action_dim, 0.01, self.activation, name="actor")(actor_in)
         value = MLP(tuple(self.critic_hidden), 1, 1.0, self.activation, name="critic")(critic_in)[..., 0]

@@ -69,6 +69,7 @@ def make_network(config: TrainConfig, action_dim: int = ACTION_SPACE.shape[0]) -
         action_dim=action_dim,
         log_std_init=config.log_std_init,
         encoder=config.encoder,
+        critic_spheres=int(config.env_overrides.get("critic_spheres", 0) or 0),
         encoder_options=tuple(
             (k, tuple(v) if isinstance(v, list) else v) for k, v in sorted(config.encoder_options.items())
         ),

@@ -174,3 +174,28 @@ def test_only_the_value_network_reads_the_critic_spheres():
     assert params["params"]["critic"]["hidden_0"]["kernel"].shape[0] == 32 + 12 + 4 * 5
     with pytest.raises(ValueError, match="critic_spheres"):
         qenv.make_params("intermediate", critic_spheres=-1)
+
+
+def test_a_privileged_critic_policy_acts_on_the_thesis_observation(tmp_path):
+    """Evaluation worlds keep the thesis's observation: a policy trained with ``critic_spheres`` gets no
+    spheres there (its critic input is zero-filled) and acts exactly as on the training env's observation."""
+    from quadjax import checkpoint as ckpt
+    from quadjax.normalization import obs_norm_init
+    from quadjax.policy import load_policy_fn
+
+    config = TrainConfig(env_overrides={"critic_spheres": 4}, log_std_init=-1.0).validate()
+    env = ppo.make_env(config)
+    network = ppo.make_network(config)
+    params = network.init(jax.random.PRNGKey(3), example_obs((1,), env.observation_space))
+    params = jax.tree.map(lambda x: x + 0.3 * jax.random.normal(jax.random.PRNGKey(4), x.shape), params)
+    run = tmp_path / "pcritic_run"
+    run.mkdir()
+    ckpt.save_policy(run / ckpt.POLICY_FILE, config, params, obs_norm_init(env.observation_shapes), update=1,
+                     agent_steps=1)
+    _, policy = load_policy_fn(str(run))
+    assert policy.env_options == {}  # evaluate.py builds the thesis's envs for it
+    obs, _ = env.reset(jax.random.PRNGKey(1), env.default_params)
+    thesis_obs = {k: v for k, v in obs.items() if k != "critic_spheres"}
+    with_spheres = np.asarray(policy(obs, jax.random.PRNGKey(0)))
+    np.testing.assert_array_equal(np.asarray(policy(thesis_obs, jax.random.PRNGKey(0))), with_spheres)
+    assert np.max(np.abs(with_spheres)) > 1e-3
