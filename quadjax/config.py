@@ -201,7 +201,7 @@ class TrainConfig:
             need(not unknown, "encoder_options", f"unknown option(s) {unknown} for encoder {self.encoder!r}; "
                  f"allowed: {', '.join(allowed)}")
         history = self.env_overrides.get("lidar_history", 1)
-        need(history in (1, None) or self.encoder == "cnn", "encoder",
+        need(history == 1 or self.encoder == "cnn", "encoder",
              f"must be 'cnn' with env_overrides.lidar_history = {history} (the other encoders take one scan)")
         for name in ("actor_hidden", "critic_hidden"):
             need(all(w >= 1 for w in getattr(self, name)), name, "every width must be >= 1")

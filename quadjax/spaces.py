@@ -54,8 +54,6 @@ class Box:
         return bool(x.shape[x.ndim - n :] == self.shape and np.all((x >= self.low) & (x <= self.high)))
 
 
-
-
 CRITIC_SPHERE_FEATURES = 5  # body-frame centre (3), radius, 1 (`quadjax.env.critic_spheres`)
 
 
