@@ -203,6 +203,9 @@ class TrainConfig:
         history = self.env_overrides.get("lidar_history", 1)
         need(history == 1 or self.encoder == "cnn", "encoder",
              f"must be 'cnn' with env_overrides.lidar_history = {history} (the other encoders take one scan)")
+        memory = self.env_overrides.get("lidar_memory", 0)
+        need(memory == 0 or self.encoder == "cnn", "encoder",
+             f"must be 'cnn' with env_overrides.lidar_memory = {memory} (the other encoders take one scan)")
         for name in ("actor_hidden", "critic_hidden"):
             need(all(w >= 1 for w in getattr(self, name)), name, "every width must be >= 1")
         from quadjax.networks import ACTIVATIONS  # the one list of activations

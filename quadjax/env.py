@@ -47,7 +47,9 @@ MAX_LIDAR_HISTORY = 16  # EnvParams.lidar_history: at most this many stacked sca
 #: `EnvParams` fields that define what the policy's actor observes: a trained policy's own values of them
 #: travel with it to every evaluation world (`observation_options`). ``critic_spheres`` is not among them: only
 #: the value network reads those, and a policy runs without them (`quadjax.networks.ActorCritic`).
-OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride")
+OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride", "lidar_memory", "lidar_memory_stride")
+MAX_LIDAR_MEMORY = 64  # EnvParams.lidar_memory: at most this many registered scans
+MEMORY_RETURNS = 64  # lidar_memory: of each scan's 225 returns, the nearest this many are kept
 MAX_CRITIC_SPHERES = 64  # EnvParams.critic_spheres: at most this many
 CRITIC_CLIP = 4.0  # critic_spheres: body-frame centres beyond 4 lidar ranges (100 m) are clipped there
 
@@ -100,6 +102,14 @@ class EnvParams:
     # K = 1 (the default) is the thesis's single scan and compiles none of it.
     lidar_history: int = struct.field(pytree_node=False, default=1)
     lidar_history_stride: int = struct.field(pytree_node=False, default=1)
+    # Registered LiDAR memory (not in the thesis): the returns of the M scans taken lidar_memory_stride,
+    # 2 lidar_memory_stride, ... agent steps ago are kept as world-frame points (``EnvState.scan_points``)
+    # and projected into the current body frame's rays (`quadjax.lidar.project_points`): one more closeness
+    # image, ``"lidar_past"`` (1, NUM_ELEVATION, NUM_AZIMUTH), of what the earlier scans hit, seen from here.
+    # Unlike ``lidar_history``, the image moves with the quadcopter (ego-motion compensated). 0 (the
+    # default) compiles none of it; it excludes ``lidar_history`` > 1.
+    lidar_memory: int = struct.field(pytree_node=False, default=0)
+    lidar_memory_stride: int = struct.field(pytree_node=False, default=1)
     # Privileged critic (not in the thesis): the observation adds the N spheres nearest the quadcopter
     # (``"critic_spheres"``, `critic_spheres`), which only the value network reads (`quadjax.networks`);
     # the actor still sees only the LiDAR and the navigation vector. 0 (the default) compiles none of it.
@@ -128,6 +138,11 @@ class EnvParams:
                 raise ValueError(f"EnvParams.{name} = {getattr(self, name)!r}: must be an integer")
         check_range(o, "lidar_history", self.lidar_history, 1, MAX_LIDAR_HISTORY)
         check_range(o, "lidar_history_stride", self.lidar_history_stride, 1, 100)
+        check_range(o, "lidar_memory", self.lidar_memory, 0, MAX_LIDAR_MEMORY)
+        check_range(o, "lidar_memory_stride", self.lidar_memory_stride, 1, 100)
+        if self.lidar_memory > 0 and self.lidar_history > 1:
+            raise ValueError(f"EnvParams.lidar_memory = {self.lidar_memory} with lidar_history = "
+                             f"{self.lidar_history}: use one of them (lidar_memory 0 or lidar_history 1)")
         check_range(o, "critic_spheres", self.critic_spheres, 0, MAX_CRITIC_SPHERES)
         w = np.asarray(self.scenario_weights)
         if w.ndim != 1 or w.size < 1 or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
@@ -158,6 +173,11 @@ class EnvState:
     # (EnvParams.lidar_memory_steps, NUM_ELEVATION, NUM_AZIMUTH) earlier scans, the most recent first (with
     # ``params.lidar_history`` > 1; filled with the first scan at reset)
     lidar_past: jax.Array | None = None
+    # (EnvParams.lidar_memory, MEMORY_RETURNS, 3) world-frame returns of earlier scans (each scan's nearest),
+    # the most recent first, and their (lidar_memory, MEMORY_RETURNS) validity (with ``params.lidar_memory``
+    # > 0; filled with the first scan at reset)
+    scan_points: jax.Array | None = None
+    scan_valid: jax.Array | None = None
 
 
 def critic_spheres(state: EnvState, params: EnvParams) -> jax.Array:
@@ -176,6 +196,13 @@ def critic_spheres(state: EnvState, params: EnvParams) -> jax.Array:
     feats = jnp.concatenate([rel, world.radii[idx, None] / params.lidar_range_m, jnp.ones((k, 1))], axis=-1)
     feats = jnp.where(valid[:, None] & jnp.isfinite(feats), feats, 0.0).astype(jnp.float32)
     return jnp.pad(feats, ((0, count - k), (0, 0)))
+
+
+def _nearest_returns(quad: jax.Array, scan: jax.Array, params: EnvParams) -> tuple[jax.Array, jax.Array]:
+    """The MEMORY_RETURNS nearest returns of ``scan`` (taken at ``quad``) as world-frame points and validity."""
+    pts, ok = qlidar.hit_points(quad[0:3], quad[3:6], scan, params.lidar_range_m)
+    _, idx = jax.lax.top_k(scan.reshape(-1), MEMORY_RETURNS)
+    return pts[idx], ok[idx]
 
 
 def _where_tree(cond: jax.Array, a, b):
@@ -202,7 +229,7 @@ class QuadEnv:
     def observation_space(self) -> dict[str, qspaces.Box]:
         """The declared observation space (`quadjax.spaces.observation_space` of the default params)."""
         p = self._default_params
-        return qspaces.observation_space(p.lidar_history, p.critic_spheres)
+        return qspaces.observation_space(p.lidar_history, p.critic_spheres, p.lidar_memory)
 
     @property
     def action_space(self) -> qspaces.Box:
@@ -233,6 +260,10 @@ class QuadEnv:
         if params.lidar_history > 1:  # static
             stride = params.lidar_history_stride
             obs["lidar_past"] = state.lidar_past[stride - 1 :: stride].astype(jnp.float32)
+        if params.lidar_memory > 0:  # static
+            image = qlidar.project_points(state.quad[0:3], state.quad[3:6], state.scan_points, state.scan_valid,
+                                          params.lidar_range_m)
+            obs["lidar_past"] = jnp.where(jnp.isfinite(image), image, 0.0).astype(jnp.float32)[None]
         if params.critic_spheres > 0:  # static
             obs["critic_spheres"] = critic_spheres(state, params)
         return obs
@@ -246,6 +277,17 @@ class QuadEnv:
         d = qlidar.ray_distances(quad[0:3], quad[3:6], world.centers, world.radii, world.mask)
         d = qperturb.corrupt_distances(key, d, perturbed, params.lidar_range_m)
         return qlidar.closeness(d, params.lidar_range_m)
+
+    def _remember(self, state: EnvState, params: EnvParams) -> dict[str, jax.Array | None]:
+        """The memory ring after an agent step: the scan ``state`` observed (taken at ``state.quad``) joins it
+        as world-frame points when its agent step is a multiple of ``lidar_memory_stride``."""
+        if params.lidar_memory == 0:  # static
+            return {"scan_points": None, "scan_valid": None}
+        pts, ok = _nearest_returns(state.quad, state.lidar, params)
+        push = (state.agent_step % params.lidar_memory_stride) == 0
+        points = jnp.where(push, jnp.concatenate([pts[None], state.scan_points[:-1]], axis=0), state.scan_points)
+        valid = jnp.where(push, jnp.concatenate([ok[None], state.scan_valid[:-1]], axis=0), state.scan_valid)
+        return {"scan_points": points, "scan_valid": valid}
 
     def reset_env(self, key: jax.Array, params: EnvParams) -> tuple[Obs, EnvState]:
         """New episode: draw a scenario of the mixture, its world and the start state."""
@@ -275,6 +317,11 @@ class QuadEnv:
         past = None
         if params.lidar_history > 1:  # static: before the first step every earlier scan is the first one
             past = jnp.broadcast_to(scan, (params.lidar_memory_steps, *scan.shape))
+        points = valid = None
+        if params.lidar_memory > 0:  # static: before the first step every earlier scan is the first one
+            pts, ok = _nearest_returns(quad, scan, params)
+            points = jnp.broadcast_to(pts, (params.lidar_memory, *pts.shape))
+            valid = jnp.broadcast_to(ok, (params.lidar_memory, *ok.shape))
         state = EnvState(
             world=world,
             quad=quad,
@@ -290,6 +337,8 @@ class QuadEnv:
             scenario_index=index.astype(jnp.int32),
             perturb=perturbed,
             lidar_past=past,
+            scan_points=points,
+            scan_valid=valid,
         )
         return self.observe(state, params), state
 
@@ -402,6 +451,7 @@ class QuadEnv:
             lidar_past=None if state.lidar_past is None else jnp.concatenate(
                 [state.lidar[None], state.lidar_past[:-1]], axis=0
             ),
+            **self._remember(state, params),
         )
         obs = self.observe(new_state, params)
         info = StepInfo(

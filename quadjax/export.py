@@ -67,6 +67,9 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
     if config.env_overrides.get("lidar_history", 1) != 1:
         raise ExportError(f"{source}: a policy with a LiDAR history (lidar_history = "
                           f"{config.env_overrides['lidar_history']}) cannot be exported (only the thesis's one scan)")
+    if config.env_overrides.get("lidar_memory", 0) != 0:
+        raise ExportError(f"{source}: a policy with a LiDAR memory (lidar_memory = "
+                          f"{config.env_overrides['lidar_memory']}) cannot be exported (only the thesis's one scan)")
     if config.activation not in EXPORT_ACTIVATIONS:
         raise ExportError(f"{source}: activation {config.activation!r} cannot be exported "
                           f"(one of {EXPORT_ACTIVATIONS})")

@@ -102,3 +102,43 @@ def scan(
 ) -> jax.Array:
     """LiDAR closeness image (15, 15) in [0, 1] for spheres ``centers (K, 3)``, ``radii (K,)``, ``mask (K,)``."""
     return closeness(ray_distances(position, euler, centers, radii, mask), range_m)
+
+
+def hit_points(position: jax.Array, euler: jax.Array, image: jax.Array,
+               range_m: float = RANGE_M) -> tuple[jax.Array, jax.Array]:
+    """The world-frame points a closeness image (15, 15) returned, inverting eq 3.30: ray i hit
+    p + R dir_i d_i with d_i = (1 - c_i) d_max wherever c_i > 0. Returns ((225, 3) points, (225,) valid)."""
+    dirs = jnp.asarray(ray_directions_body()).reshape(-1, 3)
+    c = image.reshape(-1)
+    d = (1.0 - c) * range_m
+    points = position + (dirs * d[:, None]) @ rotation_matrix(euler).T
+    return points, c > 0.0
+
+
+def project_points(position: jax.Array, euler: jax.Array, points: jax.Array, valid: jax.Array,
+                   range_m: float = RANGE_M) -> jax.Array:
+    """A closeness image (15, 15) of world-frame points seen from the pose (``position``, ``euler``): each
+    valid point within range lands in the ray of nearest elevation and nearest azimuth, with closeness
+    1 - |p - position| / d_max (eq 3.30); a cell keeps its largest. The rows at elevation +-90 deg are one
+    direction each (every azimuth column of the scan reads the same ray there), so they take their row's
+    maximum. Registers earlier scans into the current body frame (`quadjax.env.EnvParams.lidar_memory`).
+    ``points`` (..., 3) and ``valid`` (...) may have any leading shape.
+
+    The nearest elevation (azimuth) is the one of largest cosine of the angle between them, a sum of
+    products with the point's direction: no arcsin or arctan2, which on CPU cost more than the rest."""
+    pts = points.reshape(-1, 3)
+    ok = valid.reshape(-1)
+    rot = rotation_matrix(euler)
+    d = pts - position
+    # R^T (p - position), the body frame, as broadcast products (a batched 3x3 matmul is slow on CPU)
+    x, y, z = (d[:, 0] * rot[0, k] + d[:, 1] * rot[1, k] + d[:, 2] * rot[2, k] for k in range(3))
+    horizontal = jnp.sqrt(x * x + y * y)
+    dist = jnp.sqrt(horizontal * horizontal + z * z)
+    el, az = (np.deg2rad(a).astype(np.float32) for a in ray_angles_deg())
+    row = jnp.argmax(horizontal[:, None] * np.cos(el) + z[:, None] * np.sin(el), axis=-1)
+    col = jnp.argmax(x[:, None] * np.cos(az) + y[:, None] * np.sin(az), axis=-1)
+    c = jnp.where(ok & (dist < range_m), jnp.clip(1.0 - dist / range_m, 0.0, 1.0), 0.0)
+    image = jnp.zeros(NUM_ELEVATION * NUM_AZIMUTH, c.dtype).at[row * NUM_AZIMUTH + col].max(c)
+    image = image.reshape(NUM_ELEVATION, NUM_AZIMUTH)
+    poles = jnp.max(image[jnp.array([0, NUM_ELEVATION - 1])], axis=1)
+    return image.at[0].set(poles[0]).at[NUM_ELEVATION - 1].set(poles[1])

@@ -8,7 +8,8 @@ evaluation, the benchmarks -- reads it from here (or from `quadjax.env.QuadEnv.o
 * ``"nav"``: the NAV_DIM navigation values of eq 3.28-3.29, in the order of `NAV_FIELDS`, unbounded;
 * ``"lidar_past"`` (only with ``EnvParams.lidar_history`` = K > 1, not in the thesis): the K - 1 earlier
   closeness images (K - 1, NUM_ELEVATION, NUM_AZIMUTH), ``lidar_history_stride`` agent steps apart, the most
-  recent first (`quadjax.env.QuadEnv.observe`);
+  recent first (`quadjax.env.QuadEnv.observe`); with ``EnvParams.lidar_memory`` > 0 instead, one frame: the
+  returns of earlier scans registered into the current body frame (`quadjax.lidar.project_points`);
 * ``"critic_spheres"`` (only with ``EnvParams.critic_spheres`` = N > 0, not in the thesis): the N spheres
   nearest the quadcopter, (N, CRITIC_SPHERE_FEATURES), read by the value network only (a privileged critic);
 * action: (c_n, c_b) / action scale in [-1, 1]^ACTION_DIM (eq 3.26-3.27, `quadjax.action`).
@@ -57,15 +58,17 @@ class Box:
 CRITIC_SPHERE_FEATURES = 5  # body-frame centre (3), radius, 1 (`quadjax.env.critic_spheres`)
 
 
-def observation_space(lidar_history: int = 1, critic_spheres: int = 0) -> dict[str, Box]:
-    """Observation space of `quadjax.env.QuadEnv` with ``lidar_history`` stacked scans (1: the thesis's)
-    and ``critic_spheres`` privileged spheres for the value network (0: none)."""
+def observation_space(lidar_history: int = 1, critic_spheres: int = 0, lidar_memory: int = 0) -> dict[str, Box]:
+    """Observation space of `quadjax.env.QuadEnv` with ``lidar_history`` stacked scans (1: the thesis's),
+    ``critic_spheres`` privileged spheres for the value network (0: none) and, with ``lidar_memory`` > 0,
+    the registered memory image as the one frame of ``"lidar_past"``."""
     space = {
         "lidar": Box((NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0),
         "nav": Box((NAV_DIM,), -np.inf, np.inf),
     }
-    if lidar_history > 1:
-        space["lidar_past"] = Box((lidar_history - 1, NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0)
+    frames = lidar_history - 1 + (1 if lidar_memory > 0 else 0)
+    if frames > 0:
+        space["lidar_past"] = Box((frames, NUM_ELEVATION, NUM_AZIMUTH), 0.0, 1.0)
     if critic_spheres > 0:
         space["critic_spheres"] = Box((critic_spheres, CRITIC_SPHERE_FEATURES), -np.inf, np.inf)
     return space
