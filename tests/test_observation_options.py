@@ -199,3 +199,126 @@ def test_a_privileged_critic_policy_acts_on_the_thesis_observation(tmp_path):
     with_spheres = np.asarray(policy(obs, jax.random.PRNGKey(0)))
     np.testing.assert_array_equal(np.asarray(policy(thesis_obs, jax.random.PRNGKey(0))), with_spheres)
     assert np.max(np.abs(with_spheres)) > 1e-3
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The registered LiDAR memory (EnvParams.lidar_memory)
+# ----------------------------------------------------------------------------------------------------------
+M, MSTRIDE = 3, 2
+MEM = qenv.make(WORLD, lidar_memory=M, lidar_memory_stride=MSTRIDE)
+
+
+def _np_rotation(euler):
+    phi, theta, psi = euler
+    c, s = np.cos, np.sin
+    return (np.array([[c(psi), -s(psi), 0], [s(psi), c(psi), 0], [0, 0, 1]])
+            @ np.array([[c(theta), 0, s(theta)], [0, 1, 0], [-s(theta), 0, c(theta)]])
+            @ np.array([[1, 0, 0], [0, c(phi), -s(phi)], [0, s(phi), c(phi)]]))
+
+
+def _np_project(position, euler, points, valid, range_m=25.0):
+    """Brute force: angles by arcsin / arctan2, the nearest ray row and column by rounding in degrees (with the
+    +-180 deg wrap), a Python loop keeping each cell's largest closeness; the pole rows take their maximum."""
+    rel = (np.asarray(points, np.float64) - position) @ _np_rotation(np.asarray(euler, np.float64))
+    image = np.zeros((15, 15))
+    for (x, y, z), ok in zip(rel, valid, strict=True):
+        d = np.sqrt(x * x + y * y + z * z)
+        if not ok or d >= range_m:
+            continue
+        row = int(np.clip(np.round((np.degrees(np.arcsin(z / d)) + 90.0) / (180.0 / 14)), 0, 14))
+        col = int(np.round((np.degrees(np.arctan2(y, x)) + 180.0) / 24.0)) % 15
+        image[row, col] = max(image[row, col], 1.0 - d / range_m)
+    image[0], image[14] = image[0].max(), image[14].max()
+    return image
+
+
+def test_project_points_against_a_brute_force_numpy_binning():
+    from quadjax import lidar as qlidar
+
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        position, euler = rng.normal(size=3) * 3.0, rng.normal(size=3) * 0.4
+        points = position + rng.normal(size=(300, 3)) * 12.0
+        valid = rng.random(300) > 0.2
+        got = qlidar.project_points(jnp.asarray(position, jnp.float32), jnp.asarray(euler, jnp.float32),
+                                    jnp.asarray(points, jnp.float32), jnp.asarray(valid))
+        expected = _np_project(position, euler, points, valid)
+        assert np.count_nonzero(expected) > 50  # many cells filled: the comparison can fail
+        np.testing.assert_allclose(np.asarray(got), expected, atol=2e-5)
+
+
+def test_a_scan_projected_from_its_own_pose_is_the_scan():
+    """Every return lies on its own ray, so the returns of a scan registered into the pose it was taken from
+    give the scan back (the pole rows as their maximum): the inversion of eq 3.30 and the binning agree."""
+    from quadjax import lidar as qlidar
+
+    world = qscen.generate_world(jax.random.PRNGKey(0), qscen.named_spec("dead_end", 128))
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        pos = jnp.asarray([30.0, 0.5, 0.0] + rng.normal(size=3), jnp.float32)
+        euler = jnp.asarray(rng.normal(size=3) * 0.3, jnp.float32)
+        scan = qlidar.scan(pos, euler, world.centers, world.radii, world.mask)
+        assert int(jnp.sum(scan > 0)) > 8
+        image = np.asarray(qlidar.project_points(pos, euler, *qlidar.hit_points(pos, euler, scan)))
+        s = np.asarray(scan)
+        np.testing.assert_allclose(image[1:-1], s[1:-1], atol=1e-5)
+        np.testing.assert_allclose(image[[0, -1], 0], s[[0, -1]].max(axis=1), atol=1e-5)
+
+
+def test_the_memory_is_the_earlier_scans_nearest_returns_seen_from_the_current_pose():
+    """Reference: the thesis env flown with the same keys and actions (same scans and poses); the memory
+    image at step t is the brute-force projection, from pose t, of the MEMORY_RETURNS nearest returns of the
+    scans taken at the last M multiples of the stride before t (the first scan standing in for the steps
+    before the episode)."""
+    key = jax.random.PRNGKey(5)
+    params, mparams = PLAIN.default_params, MEM.default_params
+    obs, state = PLAIN.reset(key, params)
+    mobs, mstate = MEM.reset(key, mparams)
+    scans, poses = [np.asarray(obs["lidar"])], [np.asarray(state.quad)]
+    step, mstep = jax.jit(PLAIN.step), jax.jit(MEM.step)
+    el, az = (np.deg2rad(a) for a in __import__("quadjax.lidar", fromlist=["x"]).ray_angles_deg())
+    el, az = np.meshgrid(el, az, indexing="ij")
+    dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], -1).reshape(-1, 3)
+
+    def returns(t):
+        c, quad = scans[t].reshape(-1), poses[t]
+        idx = np.argsort(-c, kind="stable")[: qenv.MEMORY_RETURNS]
+        pts = quad[:3] + (dirs[idx] * ((1 - c[idx]) * 25.0)[:, None]) @ _np_rotation(quad[3:6]).T
+        return pts, c[idx] > 0
+
+    filled, differs = 0, False
+    for t in range(1, 9):
+        action = jnp.asarray([0.8 * np.sin(0.7 * t), -0.5])
+        obs, state, *_ = step(jax.random.fold_in(key, t), state, action, params)
+        mobs, mstate, *_ = mstep(jax.random.fold_in(key, t), mstate, action, mparams)
+        scans.append(np.asarray(obs["lidar"]))
+        poses.append(np.asarray(state.quad))
+        np.testing.assert_array_equal(mobs["lidar"], obs["lidar"])
+        pushed = [s for s in range(t) if s % MSTRIDE == 0][::-1][:M]
+        pushed += [0] * (M - len(pushed))
+        pts = np.concatenate([returns(s)[0] for s in pushed])
+        ok = np.concatenate([returns(s)[1] for s in pushed])
+        expected = _np_project(poses[t][:3], poses[t][3:6], pts, ok)
+        np.testing.assert_allclose(np.asarray(mobs["lidar_past"][0]), expected, atol=1e-4)
+        filled += np.count_nonzero(expected)
+        differs |= not np.allclose(expected, scans[t], atol=1e-3)
+    assert filled > 8 and differs  # the memory holds returns, not only the current scan's: the check can fail
+    assert MEM.observation_shapes["lidar_past"] == (1, 15, 15)
+
+
+@pytest.mark.parametrize(("overrides", "field"), [
+    ({"lidar_memory": -1}, "lidar_memory"),
+    ({"lidar_memory": 65}, "lidar_memory"),
+    ({"lidar_memory": 4, "lidar_memory_stride": 0}, "lidar_memory_stride"),
+    ({"lidar_memory": 4, "lidar_history": 2}, "lidar_memory"),
+])
+def test_bad_memory_options_name_the_field(overrides, field):
+    with pytest.raises(ValueError, match=field):
+        qenv.make_params("intermediate", **overrides)
+
+
+def test_only_the_cnn_encoder_takes_a_memory_and_it_travels_to_evaluation():
+    with pytest.raises(ConfigError, match="encoder"):
+        TrainConfig(encoder="pointnet", env_overrides={"lidar_memory": 4}).validate()
+    assert qenv.observation_options({"lidar_memory": 4, "lidar_memory_stride": 3, "critic_spheres": 8}) == {
+        "lidar_memory": 4, "lidar_memory_stride": 3}
