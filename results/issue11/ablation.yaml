@@ -75,12 +75,13 @@
     1: [results/issue11/s10/c13_s1_sub_s12345.json, results/issue11/s10/c13_s1_sub_s31337.json]
     2: [results/issue11/s9/clutter13m_s2_sub_s12345.json, results/issue11/s9/clutter13m_s2_sub_s31337.json]
     3: [results/issue11/s10/c13_s3_sub_s12345.json, results/issue11/s10/c13_s3_sub_s31337.json]
-"dagger_clutter_13m + privileged critic (16 nearest spheres; s10 pcritic)":
+"dagger_clutter_13m + privileged critic (16 nearest spheres; s10-s11 pcritic)":
   config: configs/dagger_clutter_13m_pcritic.yaml
   steps: 13 M
   seeds:
     1: [results/issue11/s10/pcrit_s1_sub_s12345.json, results/issue11/s10/pcrit_s1_sub_s31337.json]
     2: [results/issue11/s10/pcrit_s2_sub_s12345.json, results/issue11/s10/pcrit_s2_sub_s31337.json]
+    3: [results/issue11/s11/pcrit_s3_sub_s12345.json, results/issue11/s11/pcrit_s3_sub_s31337.json]
 "dagger_clutter_13m + LiDAR history (scans 1, 2, 3 s ago; s10 hist)":
   config: configs/dagger_clutter_13m_hist.yaml
   steps: 13 M
