@@ -86,3 +86,9 @@
   config: configs/dagger_clutter_13m_hist.yaml
   steps: 13 M
   seeds: {1: [results/issue11/s10/hist_s1_sub_s12345.json, results/issue11/s10/hist_s1_sub_s31337.json]}
+"dagger_clutter_13m + registered LiDAR memory (64 nearest returns of 16 scans, 4.8 s; s11 memory)":
+  config: configs/dagger_clutter_13m_memory.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s11/mem_s1_sub_s12345.json, results/issue11/s11/mem_s1_sub_s31337.json]
+    2: [results/issue11/s11/mem_s2_sub_s12345.json, results/issue11/s11/mem_s2_sub_s31337.json]
