@@ -92,3 +92,9 @@
   seeds:
     1: [results/issue11/s11/mem_s1_sub_s12345.json, results/issue11/s11/mem_s1_sub_s31337.json]
     2: [results/issue11/s11/mem_s2_sub_s12345.json, results/issue11/s11/mem_s2_sub_s31337.json]
+"dagger_clutter_13m, distillation weight held at 2.0 (s11 bchold)":
+  config: configs/dagger_clutter_13m_bchold.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s11/bchold_s1_sub_s12345.json, results/issue11/s11/bchold_s1_sub_s31337.json]
+    2: [results/issue11/s11/bchold_s2_sub_s12345.json, results/issue11/s11/bchold_s2_sub_s31337.json]
