@@ -200,12 +200,10 @@ class TrainConfig:
             unknown = sorted(set(self.encoder_options) - set(allowed))
             need(not unknown, "encoder_options", f"unknown option(s) {unknown} for encoder {self.encoder!r}; "
                  f"allowed: {', '.join(allowed)}")
-        history = self.env_overrides.get("lidar_history", 1)
-        need(history == 1 or self.encoder == "cnn", "encoder",
-             f"must be 'cnn' with env_overrides.lidar_history = {history} (the other encoders take one scan)")
-        memory = self.env_overrides.get("lidar_memory", 0)
-        need(memory == 0 or self.encoder == "cnn", "encoder",
-             f"must be 'cnn' with env_overrides.lidar_memory = {memory} (the other encoders take one scan)")
+        for option, off in (("lidar_history", 1), ("lidar_memory", 0)):  # what puts "lidar_past" in the obs
+            value = self.env_overrides.get(option, off)
+            need(value == off or self.encoder == "cnn", "encoder",
+                 f"must be 'cnn' with env_overrides.{option} = {value} (the other encoders take one scan)")
         for name in ("actor_hidden", "critic_hidden"):
             need(all(w >= 1 for w in getattr(self, name)), name, "every width must be >= 1")
         from quadjax.networks import ACTIVATIONS  # the one list of activations

@@ -64,12 +64,10 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
     config = loaded.config
     if config.encoder != "cnn":
         raise ExportError(f"{source}: encoder {config.encoder!r} cannot be exported (only the thesis's 'cnn')")
-    if config.env_overrides.get("lidar_history", 1) != 1:
-        raise ExportError(f"{source}: a policy with a LiDAR history (lidar_history = "
-                          f"{config.env_overrides['lidar_history']}) cannot be exported (only the thesis's one scan)")
-    if config.env_overrides.get("lidar_memory", 0) != 0:
-        raise ExportError(f"{source}: a policy with a LiDAR memory (lidar_memory = "
-                          f"{config.env_overrides['lidar_memory']}) cannot be exported (only the thesis's one scan)")
+    for option, off, what in (("lidar_history", 1, "history"), ("lidar_memory", 0, "memory")):
+        if config.env_overrides.get(option, off) != off:
+            raise ExportError(f"{source}: a policy with a LiDAR {what} ({option} = {config.env_overrides[option]}) "
+                              "cannot be exported (only the thesis's one scan)")
     if config.activation not in EXPORT_ACTIVATIONS:
         raise ExportError(f"{source}: activation {config.activation!r} cannot be exported "
                           f"(one of {EXPORT_ACTIVATIONS})")

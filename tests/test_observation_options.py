@@ -13,8 +13,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from test_lidar import AZIMUTH_DEG, ELEVATION_DEG, np_rotation  # the LiDAR tests' NumPy geometry
 
 from quadjax import env as qenv
+from quadjax import lidar as qlidar
 from quadjax import ppo
 from quadjax import scenarios as qscen
 from quadjax.config import ConfigError, TrainConfig
@@ -208,18 +210,10 @@ M, MSTRIDE = 3, 2
 MEM = qenv.make(WORLD, lidar_memory=M, lidar_memory_stride=MSTRIDE)
 
 
-def _np_rotation(euler):
-    phi, theta, psi = euler
-    c, s = np.cos, np.sin
-    return (np.array([[c(psi), -s(psi), 0], [s(psi), c(psi), 0], [0, 0, 1]])
-            @ np.array([[c(theta), 0, s(theta)], [0, 1, 0], [-s(theta), 0, c(theta)]])
-            @ np.array([[1, 0, 0], [0, c(phi), -s(phi)], [0, s(phi), c(phi)]]))
-
-
 def _np_project(position, euler, points, valid, range_m=25.0):
     """Brute force: angles by arcsin / arctan2, the nearest ray row and column by rounding in degrees (with the
     +-180 deg wrap), a Python loop keeping each cell's largest closeness; the pole rows take their maximum."""
-    rel = (np.asarray(points, np.float64) - position) @ _np_rotation(np.asarray(euler, np.float64))
+    rel = (np.asarray(points, np.float64) - position) @ np_rotation(*np.asarray(euler, np.float64))
     image = np.zeros((15, 15))
     for (x, y, z), ok in zip(rel, valid, strict=True):
         d = np.sqrt(x * x + y * y + z * z)
@@ -233,8 +227,6 @@ def _np_project(position, euler, points, valid, range_m=25.0):
 
 
 def test_project_points_against_a_brute_force_numpy_binning():
-    from quadjax import lidar as qlidar
-
     rng = np.random.default_rng(7)
     for _ in range(3):
         position, euler = rng.normal(size=3) * 3.0, rng.normal(size=3) * 0.4
@@ -250,8 +242,6 @@ def test_project_points_against_a_brute_force_numpy_binning():
 def test_a_scan_projected_from_its_own_pose_is_the_scan():
     """Every return lies on its own ray, so the returns of a scan registered into the pose it was taken from
     give the scan back (the pole rows as their maximum): the inversion of eq 3.30 and the binning agree."""
-    from quadjax import lidar as qlidar
-
     world = qscen.generate_world(jax.random.PRNGKey(0), qscen.named_spec("dead_end", 128))
     rng = np.random.default_rng(1)
     for _ in range(3):
@@ -276,14 +266,13 @@ def test_the_memory_is_the_earlier_scans_nearest_returns_seen_from_the_current_p
     mobs, mstate = MEM.reset(key, mparams)
     scans, poses = [np.asarray(obs["lidar"])], [np.asarray(state.quad)]
     step, mstep = jax.jit(PLAIN.step), jax.jit(MEM.step)
-    el, az = (np.deg2rad(a) for a in __import__("quadjax.lidar", fromlist=["x"]).ray_angles_deg())
-    el, az = np.meshgrid(el, az, indexing="ij")
+    el, az = np.meshgrid(np.deg2rad(ELEVATION_DEG), np.deg2rad(AZIMUTH_DEG), indexing="ij")
     dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], -1).reshape(-1, 3)
 
     def returns(t):
         c, quad = scans[t].reshape(-1), poses[t]
         idx = np.argsort(-c, kind="stable")[: qenv.MEMORY_RETURNS]
-        pts = quad[:3] + (dirs[idx] * ((1 - c[idx]) * 25.0)[:, None]) @ _np_rotation(quad[3:6]).T
+        pts = quad[:3] + (dirs[idx] * ((1 - c[idx]) * 25.0)[:, None]) @ np_rotation(*quad[3:6]).T
         return pts, c[idx] > 0
 
     filled, differs = 0, False
@@ -296,8 +285,7 @@ def test_the_memory_is_the_earlier_scans_nearest_returns_seen_from_the_current_p
         np.testing.assert_array_equal(mobs["lidar"], obs["lidar"])
         pushed = [s for s in range(t) if s % MSTRIDE == 0][::-1][:M]
         pushed += [0] * (M - len(pushed))
-        pts = np.concatenate([returns(s)[0] for s in pushed])
-        ok = np.concatenate([returns(s)[1] for s in pushed])
+        pts, ok = (np.concatenate(x) for x in zip(*(returns(s) for s in pushed), strict=True))
         expected = _np_project(poses[t][:3], poses[t][3:6], pts, ok)
         np.testing.assert_allclose(np.asarray(mobs["lidar_past"][0]), expected, atol=1e-4)
         filled += np.count_nonzero(expected)
