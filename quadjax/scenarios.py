@@ -24,6 +24,7 @@ from quadjax import path as qpath
 WAYPOINT_CAPACITY = 32  # the helix has 26 waypoints
 OBSTACLE_CAPACITY = 16  # default: every named scenario except dead_end fits
 LARGE_OBSTACLE_CAPACITY = 128  # dead_end has 100 spheres
+SHELL_CAPACITY = 64  # train_shells: a cup of SHELL_CAPACITY - RANDOM_SLOTS small spheres
 RANDOM_SLOTS = 6  # the last RANDOM_SLOTS obstacle slots are reserved for randomly placed spheres
 RANDOM_PATH_WAYPOINTS = 7
 PLACEMENT_TRIES = 8
@@ -36,7 +37,7 @@ class CupRange(NamedTuple):
     """Ranges (low, high; drawn uniformly per episode) of a random cup: a concave shell of spheres open
     toward the quadcopter, centred on the path's midpoint, that can only be passed around its rim."""
 
-    count: int = 10  # spheres, at most CUP_SLOTS
+    count: int = 10  # spheres, at most the capacity minus RANDOM_SLOTS (CUP_SLOTS at the default capacity)
     shell_m: tuple[float, float] = (5.0, 8.5)  # shell radius (sphere centres)
     sphere_m: tuple[float, float] = (2.5, 4.5)  # sphere radius
     half_angle_deg: tuple[float, float] = (60.0, 95.0)  # the cap's half-angle about its axis
@@ -56,6 +57,16 @@ CUP_LAYOUTS = ("cap", "ring")
 DEEP_CUP = CupRange(
     count=10, shell_m=(8.5, 10.0), sphere_m=(2.6, 3.2), half_angle_deg=(70.0, 90.0), jitter_m=(0.0, 0.3),
     outer_max_m=12.0, tilt_deg=8.0, offset_m=0.5, layout="ring",
+)
+#: A dense shell of many small spheres (58 of radius 1.4-2.2 m on a cap of 8-10.5 m radius and 75-95 deg
+#: half-angle): neighbouring surfaces are closer than the 2 m the quadcopter's safety radius needs, so only the
+#: rim can be passed, through a corner of the action square. From afar the rays slip between its spheres, so
+#: the scan shows a sparse field of small spheres, not a wall: the signature of a concave trap made of small
+#: parts, which the ten large spheres of the other cups do not have (thesis 4.2.3's dead-end is one such shell).
+#: Needs SHELL_CAPACITY obstacle slots.
+SHELL_CUP = CupRange(
+    count=SHELL_CAPACITY - RANDOM_SLOTS, shell_m=(8.0, 10.5), sphere_m=(1.4, 2.2), half_angle_deg=(75.0, 95.0),
+    jitter_m=(0.0, 0.3), outer_max_m=12.0, tilt_deg=10.0, offset_m=1.0, layout="cap",
 )
 NO_CUP = CupRange(count=0)
 
@@ -216,7 +227,7 @@ def random_spec(
     """
     if wall[1] > WALL_SLOTS or wall[0] > wall[1]:
         raise ValueError(f"wall count range {wall[:2]} must satisfy 0 <= min <= max <= {WALL_SLOTS}")
-    _check_cup(cup)
+    _check_cup(cup, obstacle_capacity - RANDOM_SLOTS)
     _check_clutter(clutter)
     if sum(bool(x) for x in (cup.count, wall[1], clutter.count)) > 1:
         raise ValueError("a scenario can hold one of a wall, a cup or clutter (they share the first obstacle slots)")
@@ -250,10 +261,11 @@ def _check_clutter(clutter: ClutterRange) -> None:
             raise ValueError(f"clutter {field} = {value} must be in [0, {high}]")
 
 
-def _check_cup(cup: CupRange) -> None:
-    """One-line errors naming the bad `CupRange` field and its allowed range."""
-    if not 0 <= cup.count <= CUP_SLOTS:
-        raise ValueError(f"cup count = {cup.count} must be in [0, {CUP_SLOTS}]")
+def _check_cup(cup: CupRange, slots: int = CUP_SLOTS) -> None:
+    """One-line errors naming the bad `CupRange` field and its allowed range (``slots``: obstacle slots a cup
+    may fill, the capacity minus RANDOM_SLOTS)."""
+    if not 0 <= cup.count <= slots:
+        raise ValueError(f"cup count = {cup.count} must be in [0, {slots}] (obstacle capacity minus {RANDOM_SLOTS})")
     bounds = {"shell_m": (0.0, 100.0), "sphere_m": (0.0, 50.0), "half_angle_deg": (0.0, 180.0), "jitter_m": (0.0, 20.0)}
     for field, (low, high) in bounds.items():
         lo, hi = getattr(cup, field)
@@ -268,7 +280,7 @@ def _check_cup(cup: CupRange) -> None:
     if cup.layout not in CUP_LAYOUTS:
         raise ValueError(f"cup layout = {cup.layout!r} must be one of {', '.join(CUP_LAYOUTS)}")
     if cup.layout == "ring" and cup.count and cup.count < 4:
-        raise ValueError(f"cup count = {cup.count} must be in [4, {CUP_SLOTS}] for the ring layout")
+        raise ValueError(f"cup count = {cup.count} must be in [4, {slots}] for the ring layout")
 
 
 def _spec(
@@ -356,7 +368,7 @@ def _stack_column(axis: int) -> tuple[np.ndarray, np.ndarray]:
 
 def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
     """The thesis's scenarios, exactly as ERRATA's table defines them."""
-    cap = OBSTACLE_CAPACITY if obstacle_capacity is None else obstacle_capacity
+    cap = default_capacity(name) if obstacle_capacity is None else obstacle_capacity
     mid = (0.5, 0.5, False)
     if name == "beginner":
         return random_spec((), obstacle_capacity=cap)
@@ -381,6 +393,8 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=CupRange())
     if name == "train_deep_cups":  # quadjax's extra training world: a cup passable only at the action's corners
         return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=DEEP_CUP)
+    if name == "train_shells":  # quadjax's extra training world: a dense shell of small spheres (SHELL_CUP)
+        return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=SHELL_CUP)
     if name == "train_clutter":  # quadjax's extra training world: small spheres clustered around the path
         return random_spec(
             (mid, *[(1 / 6, 5 / 6, True)] * 5), radius_range_m=CLUTTER.radius_m, obstacle_capacity=cap,
@@ -409,6 +423,7 @@ SCENARIOS = (
     "train_large",
     "train_cups",
     "train_deep_cups",
+    "train_shells",
     "train_clutter",
     "beginner",
     "beginner_off_path",
@@ -425,7 +440,9 @@ UNSEEN_SUITE = ("helix", "dead_end", "vertical", "horizontal")
 
 
 def default_capacity(name: str) -> int:
-    return LARGE_OBSTACLE_CAPACITY if name == "dead_end" else OBSTACLE_CAPACITY
+    if name == "dead_end":
+        return LARGE_OBSTACLE_CAPACITY
+    return SHELL_CAPACITY if name == "train_shells" else OBSTACLE_CAPACITY
 
 
 def world_from_dict(data: Mapping[str, Any], name: str = "custom scenario", **kwargs: Any) -> ScenarioSpec:
@@ -604,7 +621,8 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     off = jax.random.uniform(ks[3], (2,), minval=-1.0, maxval=1.0) * spec.cup_offset_m
     centre = base + off[0] * nrm + off[1] * bin_
     n = spec.cup_count
-    i = jnp.arange(CUP_SLOTS, dtype=jnp.float32)
+    slots = centers.shape[0] - RANDOM_SLOTS  # CUP_SLOTS at the default capacity
+    i = jnp.arange(slots, dtype=jnp.float32)
     phase = jax.random.uniform(ks[4], (), maxval=2.0 * jnp.pi)
     cos_phi = 1.0 - (1.0 - jnp.cos(theta)) * (i + 0.5) / jnp.maximum(n, 1).astype(jnp.float32)
     psi = i * GOLDEN_ANGLE + phase
@@ -616,9 +634,9 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     sphere_r = jnp.where(ring & (i == 0), bottom, sphere)
     radial = jnp.cos(psi)[:, None] * e1 + jnp.sin(psi)[:, None] * e2
     cup_c = centre + shell * (cos_phi[:, None] * axis + sin_phi[:, None] * radial)
-    cup_c = cup_c + jit * jax.random.uniform(ks[5], (CUP_SLOTS, 3), minval=-1.0, maxval=1.0)
-    in_cup = jnp.arange(CUP_SLOTS) < n
-    k = min(CUP_SLOTS, centers.shape[0])
+    cup_c = cup_c + jit * jax.random.uniform(ks[5], (slots, 3), minval=-1.0, maxval=1.0)
+    in_cup = jnp.arange(slots) < n
+    k = slots
     centers = centers.at[:k].set(jnp.where(in_cup[:k, None], cup_c[:k], centers[:k]))
     radii = radii.at[:k].set(jnp.where(in_cup[:k], sphere_r[:k], radii[:k]))
     mask = mask.at[:k].set(in_cup[:k] | mask[:k])

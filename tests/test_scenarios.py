@@ -466,6 +466,52 @@ def test_deep_cups_close_every_straight_line_within_reach_but_not_the_corners():
         assert np.all(_line_clearance(c, r, centroid, axis, e1, e2, angles, 13.6) > 0.0), k
 
 
+def _fit_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares sphere through points: |x|^2 = 2 c.x + (R^2 - |c|^2), linear in (c, R^2 - |c|^2)."""
+    a = np.concatenate([2.0 * points, np.ones((len(points), 1))], axis=1)
+    sol, *_ = np.linalg.lstsq(a, (points**2).sum(1), rcond=None)
+    centre = sol[:3]
+    return centre, float(np.sqrt(sol[3] + centre @ centre))
+
+
+def test_train_shells_are_dense_caps_closed_within_the_straight_reach_but_not_at_the_corners():
+    """train_shells (SHELL_CUP at SHELL_CAPACITY slots): 58 small spheres on a cap, so dense that a drone
+    flying parallel to the cap's axis collides (within r + 1 m of a sphere) on every line up to 7.5 m from it,
+    and clear of it on every line 13.6 m out (outer edge 12 m + jitter + 1 m), inside the action square's
+    corner. The cap's centre and axis are recovered by a least-squares sphere fit, independent of the
+    generator's parametrisation."""
+    spec = qscen.named_spec("train_shells")
+    assert spec.obstacle_capacity == qscen.SHELL_CAPACITY
+    cup = qscen.SHELL_CUP
+    w = worlds(spec, seed=6)
+    angles = np.linspace(0.0, 2.0 * np.pi, 90, endpoint=False)
+    for k in range(16):
+        m = np.asarray(w.mask)[k]
+        assert m[: cup.count].all() and m.sum() <= cup.count + 1
+        c = np.asarray(w.centers, np.float64)[k, : cup.count]
+        r = np.asarray(w.radii, np.float64)[k, : cup.count]
+        assert cup.sphere_m[0] - 1e-5 <= r[0] <= cup.sphere_m[1] + 1e-5
+        np.testing.assert_allclose(r, r[0])
+        centre, shell = _fit_sphere(c)
+        assert cup.shell_m[0] - 0.5 <= shell <= min(cup.shell_m[1], cup.outer_max_m - r[0]) + 0.5, shell
+        axis = c.mean(0) - centre
+        axis /= np.linalg.norm(axis)
+        e1 = np.cross(axis, [0.0, 0.0, 1.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(axis, e1)
+        for rho in np.arange(0.0, 7.51, 0.5):
+            assert np.all(_line_clearance(c, r, centre, axis, e1, e2, angles, rho) < 0.0), (k, rho)
+        assert np.all(_line_clearance(c, r, centre, axis, e1, e2, angles, 13.6) > 0.0), k
+
+
+def test_cup_counts_are_checked_against_the_capacity():
+    with pytest.raises(ValueError, match=r"cup count = 58 must be in \[0, 10\]"):
+        qscen.random_spec(cup=qscen.SHELL_CUP)
+    assert qscen.named_spec("train_shells").obstacle_capacity == qscen.SHELL_CAPACITY
+    with pytest.raises(ValueError, match="cup count"):
+        qscen.named_spec("train_shells", qscen.OBSTACLE_CAPACITY)
+
+
 @pytest.mark.parametrize("cup, message", [
     (qscen.CupRange(count=qscen.CUP_SLOTS + 1), "cup count"),
     (qscen.CupRange(shell_m=(9.0, 5.0)), "cup shell_m"),
