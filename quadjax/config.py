@@ -9,7 +9,7 @@ Budgets count *agent* steps (one action = 10 simulation steps): the thesis's 65,
 
 Command line (see `parse_train_args`): every field is a flag with dashes (``--num-envs 64``,
 ``--learning-rate 3e-4``, ``--actor-hidden 256,128``, ``--scenario expert`` or
-``--scenario "{beginner: 1, expert: 3}"``, ``--env-overrides "{t_max_steps: 3000}"``), applied on top of
+``--scenario "{beginner: 1, expert: 3}"``, ``--env-overrides "{max_sim_steps: 3000}"``), applied on top of
 ``--config FILE`` (default ``configs/default.yaml`` when present), plus ``--out RUN_DIR`` and
 ``--resume RUN_DIR``.
 """

@@ -89,7 +89,7 @@ class EnvParams:
     reward: qreward.RewardParams = qreward.RewardParams()
     lookahead_m: float = 5.0  # Delta (Table 3.4)
     action_scale_m: float = 10.0  # c_n, c_b = 10 m * a (ERRATA)
-    lidar_range_m: float = 25.0  # d_max (Table 3.4)
+    lidar_range_m: float = qlidar.RANGE_M  # d_max (Table 3.4)
     safety_radius_m: float = 1.0  # collision when |p - c| <= r + 1 m
     success_radius_m: float = 1.0  # d_accept around the final waypoint
     end_tolerance_m: float = 0.5  # success when progress is within 0.5 m of the end

@@ -127,6 +127,42 @@ def test_planner_breaks_symmetry_to_the_same_side():
     assert float(offset @ h) > 1.0 and float(offset @ v) > 1.0, offset
 
 
+def test_consistent_teacher_ties_near_equal_corners_and_follows_the_quadcopters_side():
+    """A sphere (r 10.5 m) on a straight path along x, its centre 0.15 m to the left (+h = +y): no straight
+    detour is in reach, the four corners of the action square are, the right-hand ones 0.3 m wider (worked out
+    below). The evaluation planner takes the wider side, right (and up, the side bias). With corridors within
+    0.5 m of the widest tied (``tie_within_m``) the side bias chooses, left and up; adding ``follow_per_m``
+    (`TEACHERS["consistent"]`), the side the quadcopter is already displaced to chooses -- once the
+    displacement exceeds FOLLOW_MIN_M."""
+    centre = np.array([16.0, 0.15, 0.0])
+    right = np.hypot(10.0 + 0.15, 10.0) - 10.5 - 1.0
+    left = np.hypot(10.0 - 0.15, 10.0) - 10.5 - 1.0
+    assert 0.0 < right - left < 0.5
+    env = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [centre], [10.5]))
+    _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
+    world = state.world
+    h, v = planner.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
+    np.testing.assert_allclose(np.asarray(h), [0.0, 1.0, 0.0], atol=1e-5)
+
+    def side(params, y, z):
+        pos = jnp.array([0.0, y, z], jnp.float32)
+        offset, _ = planner.plan_offset(world.path, world.centers, world.radii, world.mask, pos, jnp.float32(0.0),
+                                        5.0, 10.0, 1.0, params)
+        assert float(jnp.linalg.norm(offset)) > 5.0  # a corner detour, not the path
+        return list(np.sign([float(offset @ h), float(offset @ v)]))
+
+    consistent = planner.TEACHERS["consistent"]
+    assert consistent.tie_within_m == 0.5 and consistent.follow_per_m > 0.0
+    assert side(planner.DEFAULT, 0.0, 0.0) == [-1, 1]
+    assert side(planner.DEFAULT, -0.4, -0.4) == [-1, 1]
+    assert side(consistent.replace(follow_per_m=0.0), 0.0, 0.0) == [1, 1]
+    assert side(consistent.replace(follow_per_m=0.0), 0.4, -0.4) == [1, 1]
+    assert side(consistent, 0.0, 0.0) == [1, 1]
+    assert side(consistent, 0.4, -0.4) == [1, -1]
+    assert side(consistent, -0.4, -0.4) == [-1, -1]
+    assert side(consistent, 0.3, -0.3) == [1, 1]  # 0.42 m: under FOLLOW_MIN_M, no side yet
+
+
 def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
     """Closed loop through the env's controller and action space: the sphere covers the path.
 
@@ -191,6 +227,10 @@ def test_planner_params_validation_names_the_field():
         planner.PlannerParams(objective="sum").validate()
     with pytest.raises(ValueError, match="PlannerParams.escape_shift_cells"):
         planner.PlannerParams(escape_shift_cells=9).validate()
+    with pytest.raises(ValueError, match="PlannerParams.tie_within_m"):
+        planner.PlannerParams(tie_within_m=-0.5).validate()
+    with pytest.raises(ValueError, match="PlannerParams.follow_per_m"):
+        planner.PlannerParams(follow_per_m=2.0).validate()
 
 
 # ---------------------------------------------------------------------------------------------------------
