@@ -79,11 +79,10 @@ class PlannerParams:
     # sum over slices of the squared clearance deficit (clearance_cap_m - C)^2 (`deficit_cost`), so that every
     # sphere passed is given room, not only the tightest one.
     objective: str = struct.field(pytree_node=False, default="bottleneck")
-    # Near-ties (0: off): with the bottleneck objective, every corridor whose worst clearance is within this of
-    # the best one's counts as equally wide (the plan is redone with every cell's clearance capped at best
-    # minus this, but not below min(best, 0)), and the tie terms below choose among them: the four corners
-    # round a shell, whose ranking hangs on a sphere's jitter the scan cannot resolve, then tie.
-    tie_within_m: float = 0.0
+    # Clearance quantum (0: off): the bottleneck objective compares corridors on floor(C / step) step, so that
+    # corridors whose worst clearances differ by a fraction of a step -- the corners round a shell, whose
+    # ranking hangs on a sphere's jitter the scan cannot resolve -- tie, and the tie terms below choose.
+    clearance_step_m: float = 0.0
     # Among tied corridors, preference per metre for cells on the side the quadcopter is already displaced to
     # (its offset from the path at slice 0, once over FOLLOW_MIN_M): a teacher whose choice between symmetric
     # detours follows the student's own commitment, an observable, instead of contradicting it.
@@ -108,7 +107,7 @@ class PlannerParams:
         check_range(o, "tie_break_per_m", self.tie_break_per_m, 0.0, 1.0)
         check_range(o, "side_bias_per_m", self.side_bias_per_m, 0.0, 1.0)
         check_range(o, "escape_shift_cells", self.escape_shift_cells, 0, 5)
-        check_range(o, "tie_within_m", self.tie_within_m, 0.0, 10.0)
+        check_range(o, "clearance_step_m", self.clearance_step_m, 0.0, 10.0)
         check_range(o, "follow_per_m", self.follow_per_m, 0.0, 1.0)
         if self.objective not in OBJECTIVES:
             raise ValueError(f"PlannerParams.objective = {self.objective!r}: allowed {OBJECTIVES}")
@@ -284,10 +283,9 @@ def plan_offset(
     additive = planner.objective == "deficit"  # static
     if additive:
         cost = deficit_cost(cost, planner.clearance_cap_m)
-    if planner.tie_within_m > 0.0 and not additive:  # static: near-ties, see `PlannerParams.tie_within_m`
-        _, _, best = widest_corridor(cost, (ix, iy), steps, dist_pen, 1)
-        tau = jnp.maximum(best - planner.tie_within_m, jnp.minimum(best, 0.0))
-        cost = jnp.where(cost > 0.5 * NEG, jnp.minimum(cost, tau), cost)
+    if planner.clearance_step_m > 0.0 and not additive:  # static: see `PlannerParams.clearance_step_m`
+        cost = jnp.where(cost > 0.5 * NEG, jnp.floor(cost / planner.clearance_step_m) * planner.clearance_step_m,
+                         cost)
     jx, jy, value = widest_corridor(cost, (ix, iy), steps, dist_pen, 1, additive)
     if planner.escape_shift_cells > 0:  # static: the default compiles none of it
         # bottleneck < 0 / a deficit sum with at least one blocked slice: no corridor stays clear
@@ -337,10 +335,10 @@ DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 #: move 2 cells (2 m) sideways per 1 m slice: steeper than the default's 45 degrees, within what the controller
 #: flies (the PPO-only policy leaves the dead-end's axis at ~60 degrees). The plain plan falls back to the
 #: path there -- the label "fly straight in";
-#: "consistent" -- `DEFAULT` with corridors within 0.5 m of the widest counted as tied (``tie_within_m``),
-#: ties to the path, then to the side the quadcopter is already on (``follow_per_m``), then left/up: round a
-#: shell or a cup the corners tie, and the label is a function of what the student sees and where it is, not
-#: of sphere jitter.
+#: "consistent" -- `DEFAULT` comparing corridors by half metres of clearance (``clearance_step_m``), ties to
+#: the path, then to the side the quadcopter is already on (``follow_per_m``), then left/up: round a shell or
+#: a cup most corners tie, and the label is a function of what the student sees and where it is, not of
+#: sphere jitter.
 VISIBLE = PlannerParams(horizon_m=20.0, max_spheres=128, visible_only=True)
 TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
@@ -349,7 +347,7 @@ TEACHERS = {
     "far": DEFAULT.replace(horizon_m=25.0),
     "escape": DEFAULT.replace(escape_shift_cells=2),
     "deficit": DEFAULT.replace(objective="deficit"),
-    "consistent": DEFAULT.replace(tie_within_m=0.5, follow_per_m=0.01),
+    "consistent": DEFAULT.replace(clearance_step_m=0.5, follow_per_m=0.01),
 }
 TEACHER = TEACHERS["local"]
 

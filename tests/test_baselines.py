@@ -127,17 +127,17 @@ def test_planner_breaks_symmetry_to_the_same_side():
     assert float(offset @ h) > 1.0 and float(offset @ v) > 1.0, offset
 
 
-def test_consistent_teacher_ties_near_equal_corners_and_follows_the_quadcopters_side():
+def test_consistent_teacher_ties_corners_within_half_a_metre_and_follows_the_quadcopters_side():
     """A sphere (r 10.5 m) on a straight path along x, its centre 0.15 m to the left (+h = +y): no straight
-    detour is in reach, the four corners of the action square are, the right-hand ones 0.3 m wider (worked out
-    below). The evaluation planner takes the wider side, right (and up, the side bias). With corridors within
-    0.5 m of the widest tied (``tie_within_m``) the side bias chooses, left and up; adding ``follow_per_m``
-    (`TEACHERS["consistent"]`), the side the quadcopter is already displaced to chooses -- once the
-    displacement exceeds FOLLOW_MIN_M."""
+    detour is in reach, the four corners of the action square are, the right-hand ones 0.2 m wider (worked out
+    below). The evaluation planner takes the wider side, right (and up, the side bias). Comparing corridors by
+    half metres of clearance (``clearance_step_m``), both sides tie and the side bias chooses, left and up;
+    adding ``follow_per_m`` (`TEACHERS["consistent"]`), the side the quadcopter is already displaced to
+    chooses -- once the displacement exceeds FOLLOW_MIN_M."""
     centre = np.array([16.0, 0.15, 0.0])
     right = np.hypot(10.0 + 0.15, 10.0) - 10.5 - 1.0
     left = np.hypot(10.0 - 0.15, 10.0) - 10.5 - 1.0
-    assert 0.0 < right - left < 0.5
+    assert 0.1 < right - left < 0.3
     env = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [centre], [10.5]))
     _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
     world = state.world
@@ -152,7 +152,7 @@ def test_consistent_teacher_ties_near_equal_corners_and_follows_the_quadcopters_
         return list(np.sign([float(offset @ h), float(offset @ v)]))
 
     consistent = planner.TEACHERS["consistent"]
-    assert consistent.tie_within_m == 0.5 and consistent.follow_per_m > 0.0
+    assert consistent.clearance_step_m == 0.5 and consistent.follow_per_m > 0.0
     assert side(planner.DEFAULT, 0.0, 0.0) == [-1, 1]
     assert side(planner.DEFAULT, -0.4, -0.4) == [-1, 1]
     assert side(consistent.replace(follow_per_m=0.0), 0.0, 0.0) == [1, 1]
@@ -227,8 +227,8 @@ def test_planner_params_validation_names_the_field():
         planner.PlannerParams(objective="sum").validate()
     with pytest.raises(ValueError, match="PlannerParams.escape_shift_cells"):
         planner.PlannerParams(escape_shift_cells=9).validate()
-    with pytest.raises(ValueError, match="PlannerParams.tie_within_m"):
-        planner.PlannerParams(tie_within_m=-0.5).validate()
+    with pytest.raises(ValueError, match="PlannerParams.clearance_step_m"):
+        planner.PlannerParams(clearance_step_m=-0.5).validate()
     with pytest.raises(ValueError, match="PlannerParams.follow_per_m"):
         planner.PlannerParams(follow_per_m=2.0).validate()
 
