@@ -98,3 +98,9 @@
   seeds:
     1: [results/issue11/s11/bchold_s1_sub_s12345.json, results/issue11/s11/bchold_s1_sub_s31337.json]
     2: [results/issue11/s11/bchold_s2_sub_s12345.json, results/issue11/s11/bchold_s2_sub_s31337.json]
+"dagger_clutter_13m + dense shells of small spheres (train_shells 10 %; s12 shells)":
+  config: configs/dagger_shells_13m.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s12/shells1_sub_s12345.json, results/issue11/s12/shells1_sub_s31337.json]
+    2: [results/issue11/s12/shells2_sub_s12345.json, results/issue11/s12/shells2_sub_s31337.json]
