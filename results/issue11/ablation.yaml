@@ -104,3 +104,9 @@
   seeds:
     1: [results/issue11/s12/shells1_sub_s12345.json, results/issue11/s12/shells1_sub_s31337.json]
     2: [results/issue11/s12/shells2_sub_s12345.json, results/issue11/s12/shells2_sub_s31337.json]
+"dagger_shells_13m + the consistent teacher (half-metre clearance ties, follows the side; s12 shcons)":
+  config: configs/dagger_shells_consistent_13m.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s12/shcons1_sub_s12345.json, results/issue11/s12/shcons1_sub_s31337.json]
+    2: [results/issue11/s12/shcons2_sub_s12345.json, results/issue11/s12/shcons2_sub_s31337.json]
