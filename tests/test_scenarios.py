@@ -437,6 +437,18 @@ def _line_clearance(c, r, centroid, axis, e1, e2, angles, rho):
     return (dist - r[None] - 1.0).min(axis=1)
 
 
+def _assert_closed_within(c, r, origin, axis, closed_m, clear_m, angles, world):
+    """Every line parallel to ``axis`` up to ``closed_m`` from it (0.5 m steps) collides; every line ``clear_m``
+    out is clear."""
+    axis = axis / np.linalg.norm(axis)
+    e1 = np.cross(axis, [0.0, 0.0, 1.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    for rho in np.arange(0.0, closed_m + 0.01, 0.5):
+        assert np.all(_line_clearance(c, r, origin, axis, e1, e2, angles, rho) < 0.0), (world, rho)
+    assert np.all(_line_clearance(c, r, origin, axis, e1, e2, angles, clear_m) > 0.0), world
+
+
 def test_deep_cups_close_every_straight_line_within_reach_but_not_the_corners():
     """train_deep_cups (ring layout): a drone flying parallel to the cup's axis collides (comes within r + 1 m
     of a sphere) on every line up to 10.3 m from the axis -- beyond the action's straight reach of 10 m -- and
@@ -456,14 +468,7 @@ def test_deep_cups_close_every_straight_line_within_reach_but_not_the_corners():
         gaps = np.linalg.norm(ring - np.roll(ring, -1, axis=0), axis=-1) - 2.0 * r[1]
         assert np.all(gaps < 2.0), gaps
         centroid = ring.mean(0)
-        axis = (c[0] - centroid) / np.linalg.norm(c[0] - centroid)
-        e1 = np.cross(axis, [0.0, 0.0, 1.0])
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(axis, e1)
-
-        for rho in np.arange(0.0, 10.31, 0.5):
-            assert np.all(_line_clearance(c, r, centroid, axis, e1, e2, angles, rho) < 0.0), (k, rho)
-        assert np.all(_line_clearance(c, r, centroid, axis, e1, e2, angles, 13.6) > 0.0), k
+        _assert_closed_within(c, r, centroid, c[0] - centroid, 10.3, 13.6, angles, k)
 
 
 def _fit_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
@@ -494,14 +499,7 @@ def test_train_shells_are_dense_caps_closed_within_the_straight_reach_but_not_at
         np.testing.assert_allclose(r, r[0])
         centre, shell = _fit_sphere(c)
         assert cup.shell_m[0] - 0.5 <= shell <= min(cup.shell_m[1], cup.outer_max_m - r[0]) + 0.5, shell
-        axis = c.mean(0) - centre
-        axis /= np.linalg.norm(axis)
-        e1 = np.cross(axis, [0.0, 0.0, 1.0])
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(axis, e1)
-        for rho in np.arange(0.0, 7.51, 0.5):
-            assert np.all(_line_clearance(c, r, centre, axis, e1, e2, angles, rho) < 0.0), (k, rho)
-        assert np.all(_line_clearance(c, r, centre, axis, e1, e2, angles, 13.6) > 0.0), k
+        _assert_closed_within(c, r, centre, c.mean(0) - centre, 7.5, 13.6, angles, k)
 
 
 def test_cup_counts_are_checked_against_the_capacity():
