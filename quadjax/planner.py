@@ -87,6 +87,12 @@ class PlannerParams:
     # (its offset from the path at slice 0, once over FOLLOW_MIN_M): a teacher whose choice between symmetric
     # detours follows the student's own commitment, an observable, instead of contradicting it.
     follow_per_m: float = 0.0
+    # Quadrant choice (0: off): the widest corridor is planned separately for each quadrant of the lateral
+    # frame (left/right x up/down; the corridor confined to it from the lookahead slice on). Every quadrant
+    # whose bottleneck reaches tau = max(min(best, this), best - this) is acceptable, and among those the one
+    # toward the quadcopter's displacement (beyond FOLLOW_MIN_M) is taken, else left/up; the plan is then that
+    # quadrant's. Round a shell or a cup the corner is then the same for every world that looks alike.
+    corner_tolerance_m: float = 0.0
 
     @property
     def num_cells(self) -> int:
@@ -109,6 +115,7 @@ class PlannerParams:
         check_range(o, "escape_shift_cells", self.escape_shift_cells, 0, 5)
         check_range(o, "clearance_step_m", self.clearance_step_m, 0.0, 10.0)
         check_range(o, "follow_per_m", self.follow_per_m, 0.0, 1.0)
+        check_range(o, "corner_tolerance_m", self.corner_tolerance_m, 0.0, 10.0)
         if self.objective not in OBJECTIVES:
             raise ValueError(f"PlannerParams.objective = {self.objective!r}: allowed {OBJECTIVES}")
         return self
@@ -286,6 +293,8 @@ def plan_offset(
     if planner.clearance_step_m > 0.0 and not additive:  # static: see `PlannerParams.clearance_step_m`
         cost = jnp.where(cost > 0.5 * NEG, jnp.floor(cost / planner.clearance_step_m) * planner.clearance_step_m,
                          cost)
+    if planner.corner_tolerance_m > 0.0 and not additive:  # static: see `PlannerParams.corner_tolerance_m`
+        cost = _quadrant_cost(cost, grid, rel @ h[0], rel @ v[0], (ix, iy), steps, dist_pen, planner)
     jx, jy, value = widest_corridor(cost, (ix, iy), steps, dist_pen, 1, additive)
     if planner.escape_shift_cells > 0:  # static: the default compiles none of it
         # bottleneck < 0 / a deficit sum with at least one blocked slice: no corridor stays clear
@@ -294,6 +303,31 @@ def plan_offset(
         jx, jy, value = (jnp.where(blocked, a, b) for a, b in ((ex, jx), (ey, jy), (escape, value)))
     offset = grid[jx] * h[steps] + grid[jy] * v[steps]
     return offset, value
+
+
+QUADRANTS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))  # (h, v) signs: left/up first
+
+
+def _quadrant_cost(cost, grid, dx, dy, start, steps, dist_pen, planner: PlannerParams) -> jax.Array:
+    """The slice costs confined to the chosen quadrant from the lookahead slice on (`corner_tolerance_m`)."""
+    late = (jnp.arange(cost.shape[0]) >= steps)[:, None, None]
+    costs, widths = [], []
+    for sh, sv in QUADRANTS:
+        inside = (grid[:, None] * sh >= 0.0) & (grid[None, :] * sv >= 0.0)
+        c = jnp.where(late & ~inside[None], NEG, cost)
+        costs.append(c)
+        widths.append(widest_corridor(c, start, steps, dist_pen, 1)[2])
+    widths = jnp.stack(widths)
+    best = jnp.max(widths)
+    tol = planner.corner_tolerance_m
+    ok = widths >= jnp.maximum(jnp.minimum(best, tol), best - tol)
+    norm = jnp.sqrt(dx * dx + dy * dy)
+    displaced = norm > FOLLOW_MIN_M
+    signs = jnp.asarray(QUADRANTS, cost.dtype)
+    toward = (signs[:, 0] * dx + signs[:, 1] * dy) / jnp.maximum(norm, 1e-6)
+    pref = jnp.where(displaced, toward, 0.0) + 1e-3 * (signs[:, 0] + signs[:, 1])
+    q = jnp.argmax(jnp.where(ok, pref, -jnp.inf))
+    return jnp.stack(costs)[q]
 
 
 def planner_action(state, params, planner: PlannerParams | None = None) -> jax.Array:
@@ -338,7 +372,10 @@ DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 #: "consistent" -- `DEFAULT` comparing corridors by half metres of clearance (``clearance_step_m``), ties to
 #: the path, then to the side the quadcopter is already on (``follow_per_m``), then left/up: round a shell or
 #: a cup most corners tie, and the label is a function of what the student sees and where it is, not of
-#: sphere jitter.
+#: sphere jitter;
+#: "quadrant" -- `DEFAULT` choosing its quadrant first (``corner_tolerance_m`` 1 m: every quadrant whose
+#: corridor keeps max(min(best, 1 m), best - 1 m) is acceptable), toward the quadcopter's displacement, else
+#: left/up, so that round a shell whose corners differ by less than a metre the corner does not hang on them.
 VISIBLE = PlannerParams(horizon_m=20.0, max_spheres=128, visible_only=True)
 TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
@@ -348,6 +385,7 @@ TEACHERS = {
     "escape": DEFAULT.replace(escape_shift_cells=2),
     "deficit": DEFAULT.replace(objective="deficit"),
     "consistent": DEFAULT.replace(clearance_step_m=0.5, follow_per_m=0.01),
+    "quadrant": DEFAULT.replace(corner_tolerance_m=1.0),
 }
 TEACHER = TEACHERS["local"]
 

@@ -163,6 +163,35 @@ def test_consistent_teacher_ties_corners_within_half_a_metre_and_follows_the_qua
     assert side(consistent, 0.3, -0.3) == [1, 1]  # 0.42 m: under FOLLOW_MIN_M, no side yet
 
 
+@pytest.mark.parametrize("centre_h, expected", [
+    # 0.15 m to the left: every corner within the 1 m tolerance -- left/up on the path, else the displaced side
+    (0.15, {(0.0, 0.0): [1, 1], (0.4, -0.4): [1, -1], (-0.7, -0.7): [-1, -1], (0.3, -0.3): [1, 1]}),
+    # 1.5 m to the left: the left-hand corners (2 m narrower) are out of tolerance from the path
+    (1.5, {(0.0, 0.0): [-1, 1], (0.8, -0.8): [1, -1]}),
+])
+def test_quadrant_teacher_takes_the_displaced_or_left_up_quadrant_among_those_within_tolerance(centre_h, expected):
+    """`TEACHERS["quadrant"]` (``corner_tolerance_m`` 1 m) round a large sphere (r 10.5 m) on a straight path,
+    whose only passages are the corners of the action square: the quadrant is the side bias's (left/up) or the
+    displaced side's wherever that quadrant's corridor keeps max(min(best, 1 m), best - 1 m); from the path the
+    evaluation planner takes the wider side instead (right, up)."""
+    env = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [[16.0, centre_h, 0.0]], [10.5]))
+    _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
+    world = state.world
+    h, v = planner.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
+
+    def side(params, y, z):
+        pos = jnp.array([0.0, y, z], jnp.float32)
+        offset, _ = planner.plan_offset(world.path, world.centers, world.radii, world.mask, pos, jnp.float32(0.0),
+                                        5.0, 10.0, 1.0, params)
+        return list(np.sign([float(offset @ h), float(offset @ v)]))
+
+    assert side(planner.DEFAULT, 0.0, 0.0) == [-1, 1]
+    quadrant = planner.TEACHERS["quadrant"]
+    assert quadrant == planner.DEFAULT.replace(corner_tolerance_m=1.0)
+    for (y, z), want in expected.items():
+        assert side(quadrant, y, z) == want, (y, z)
+
+
 def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
     """Closed loop through the env's controller and action space: the sphere covers the path.
 
@@ -229,6 +258,8 @@ def test_planner_params_validation_names_the_field():
         planner.PlannerParams(escape_shift_cells=9).validate()
     with pytest.raises(ValueError, match="PlannerParams.clearance_step_m"):
         planner.PlannerParams(clearance_step_m=-0.5).validate()
+    with pytest.raises(ValueError, match="PlannerParams.corner_tolerance_m"):
+        planner.PlannerParams(corner_tolerance_m=-1.0).validate()
     with pytest.raises(ValueError, match="PlannerParams.follow_per_m"):
         planner.PlannerParams(follow_per_m=2.0).validate()
 
