@@ -110,3 +110,9 @@
   seeds:
     1: [results/issue11/s12/shcons1_sub_s12345.json, results/issue11/s12/shcons1_sub_s31337.json]
     2: [results/issue11/s12/shcons2_sub_s12345.json, results/issue11/s12/shcons2_sub_s31337.json]
+"dagger_shells_13m + the quadrant teacher (quadrant chosen first, 1 m tolerance; s12 shquad)":
+  config: configs/dagger_shells_quadrant_13m.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s12/shquad1_sub_s12345.json, results/issue11/s12/shquad1_sub_s31337.json]
+    2: [results/issue11/s12/shquad2_sub_s12345.json, results/issue11/s12/shquad2_sub_s31337.json]
