@@ -207,6 +207,19 @@ def deficit_cost(clear: jax.Array, cap: float) -> jax.Array:
     return jnp.where(clear <= 0.5 * NEG, NEG, -cost)
 
 
+def widest_values(cost: jax.Array, shift: int, additive: bool = False) -> jax.Array:
+    """The backward pass of `widest_corridor`: W (S, G, G), W_S = C_S, W_s = min(C_s, maxpool(W_{s+1}))
+    (``additive``: C_s + maxpool(W_{s+1}))."""
+
+    def backward(w_next, c):
+        w = jnp.maximum(c + maxpool(w_next, shift), NEG) if additive else jnp.minimum(c, maxpool(w_next, shift))
+        return w, w
+
+    w_last = cost[-1]
+    _, w_rest = jax.lax.scan(backward, w_last, cost[:-1], reverse=True)
+    return jnp.concatenate([w_rest, w_last[None]], axis=0)
+
+
 def widest_corridor(
     cost: jax.Array, start: tuple[jax.Array, jax.Array], steps: jax.Array, dist_pen: jax.Array, shift: int,
     additive: bool = False,
@@ -217,14 +230,7 @@ def widest_corridor(
     ``additive``: W_s = C_s + maxpool(W_{s+1}) instead of min(C_s, maxpool(W_{s+1})): the corridor of the
     largest *sum* of C (with C = -cost, `deficit_cost`: the least total cost); the value returned is that sum."""
     num_s, num_g = cost.shape[0], cost.shape[1]
-
-    def backward(w_next, c):
-        w = jnp.maximum(c + maxpool(w_next, shift), NEG) if additive else jnp.minimum(c, maxpool(w_next, shift))
-        return w, w
-
-    w_last = cost[-1]
-    _, w_rest = jax.lax.scan(backward, w_last, cost[:-1], reverse=True)
-    widest = jnp.concatenate([w_rest, w_last[None]], axis=0)  # (S, G, G)
+    widest = widest_values(cost, shift, additive)
     k = 2 * shift + 1
     padded = jnp.pad(widest - dist_pen[None], ((0, 0), (shift, shift), (shift, shift)), constant_values=2 * NEG)
 
@@ -282,11 +288,9 @@ def plan_offset(
     steps = jnp.clip(jnp.round(lookahead_m / planner.slice_m).astype(jnp.int32), 1, num_s - 1)
     dist_pen = planner.tie_break_per_m * jnp.sqrt(grid[:, None] ** 2 + grid[None, :] ** 2)
     dist_pen = dist_pen - planner.side_bias_per_m * (grid[:, None] + grid[None, :])
+    side = _side(rel @ h[0], rel @ v[0])  # the quadcopter's displacement direction on the h/v grid, or 0
     if planner.follow_per_m > 0.0:  # static
-        dx, dy = rel @ h[0], rel @ v[0]
-        norm = jnp.sqrt(dx * dx + dy * dy)
-        side = jnp.where(norm > FOLLOW_MIN_M, 1.0 / jnp.maximum(norm, 1e-6), 0.0)
-        dist_pen = dist_pen - planner.follow_per_m * side * (grid[:, None] * dx + grid[None, :] * dy)
+        dist_pen = dist_pen - planner.follow_per_m * (grid[:, None] * side[0] + grid[None, :] * side[1])
     additive = planner.objective == "deficit"  # static
     if additive:
         cost = deficit_cost(cost, planner.clearance_cap_m)
@@ -294,7 +298,7 @@ def plan_offset(
         cost = jnp.where(cost > 0.5 * NEG, jnp.floor(cost / planner.clearance_step_m) * planner.clearance_step_m,
                          cost)
     if planner.corner_tolerance_m > 0.0 and not additive:  # static: see `PlannerParams.corner_tolerance_m`
-        cost = _quadrant_cost(cost, grid, rel @ h[0], rel @ v[0], (ix, iy), steps, dist_pen, planner)
+        cost = _quadrant_cost(cost, grid, side, (ix, iy), steps, planner.corner_tolerance_m)
     jx, jy, value = widest_corridor(cost, (ix, iy), steps, dist_pen, 1, additive)
     if planner.escape_shift_cells > 0:  # static: the default compiles none of it
         # bottleneck < 0 / a deficit sum with at least one blocked slice: no corridor stays clear
@@ -308,26 +312,26 @@ def plan_offset(
 QUADRANTS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))  # (h, v) signs: left/up first
 
 
-def _quadrant_cost(cost, grid, dx, dy, start, steps, dist_pen, planner: PlannerParams) -> jax.Array:
+def _side(dx: jax.Array, dy: jax.Array) -> jax.Array:
+    """Unit (h, v) direction of a displacement (dx, dy) from the path; zero under FOLLOW_MIN_M (no side yet)."""
+    norm = jnp.sqrt(dx * dx + dy * dy)
+    return jnp.where(norm > FOLLOW_MIN_M, jnp.stack([dx, dy]) / jnp.maximum(norm, 1e-6), 0.0)
+
+
+def _quadrant_cost(cost, grid, side, start, steps, tolerance: float) -> jax.Array:
     """The slice costs confined to the chosen quadrant from the lookahead slice on (`corner_tolerance_m`)."""
     late = (jnp.arange(cost.shape[0]) >= steps)[:, None, None]
-    costs, widths = [], []
-    for sh, sv in QUADRANTS:
-        inside = (grid[:, None] * sh >= 0.0) & (grid[None, :] * sv >= 0.0)
-        c = jnp.where(late & ~inside[None], NEG, cost)
-        costs.append(c)
-        widths.append(widest_corridor(c, start, steps, dist_pen, 1)[2])
-    widths = jnp.stack(widths)
-    best = jnp.max(widths)
-    tol = planner.corner_tolerance_m
-    ok = widths >= jnp.maximum(jnp.minimum(best, tol), best - tol)
-    norm = jnp.sqrt(dx * dx + dy * dy)
-    displaced = norm > FOLLOW_MIN_M
     signs = jnp.asarray(QUADRANTS, cost.dtype)
-    toward = (signs[:, 0] * dx + signs[:, 1] * dy) / jnp.maximum(norm, 1e-6)
-    pref = jnp.where(displaced, toward, 0.0) + 1e-3 * (signs[:, 0] + signs[:, 1])
-    q = jnp.argmax(jnp.where(ok, pref, -jnp.inf))
-    return jnp.stack(costs)[q]
+
+    def confined(sign):
+        inside = (grid[:, None] * sign[0] >= 0.0) & (grid[None, :] * sign[1] >= 0.0)
+        return jnp.where(late & ~inside[None], NEG, cost)
+
+    widths = jnp.stack([widest_values(confined(sign), 1)[0, start[0], start[1]] for sign in signs])
+    best = jnp.max(widths)
+    ok = widths >= jnp.maximum(jnp.minimum(best, tolerance), best - tolerance)
+    pref = signs @ side + 1e-3 * (signs[:, 0] + signs[:, 1])
+    return confined(signs[jnp.argmax(jnp.where(ok, pref, -jnp.inf))])
 
 
 def planner_action(state, params, planner: PlannerParams | None = None) -> jax.Array:

@@ -636,10 +636,9 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     cup_c = centre + shell * (cos_phi[:, None] * axis + sin_phi[:, None] * radial)
     cup_c = cup_c + jit * jax.random.uniform(ks[5], (slots, 3), minval=-1.0, maxval=1.0)
     in_cup = jnp.arange(slots) < n
-    k = slots
-    centers = centers.at[:k].set(jnp.where(in_cup[:k, None], cup_c[:k], centers[:k]))
-    radii = radii.at[:k].set(jnp.where(in_cup[:k], sphere_r[:k], radii[:k]))
-    mask = mask.at[:k].set(in_cup[:k] | mask[:k])
+    centers = centers.at[:slots].set(jnp.where(in_cup[:, None], cup_c, centers[:slots]))
+    radii = radii.at[:slots].set(jnp.where(in_cup, sphere_r, radii[:slots]))
+    mask = mask.at[:slots].set(in_cup | mask[:slots])
     return centers, radii, mask
 
 

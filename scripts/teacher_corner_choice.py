@@ -21,6 +21,7 @@ import numpy as np
 
 import quadjax.env as qenv
 from quadjax import path as qpath
+from quadjax.evaluation import freeze_finished
 from quadjax.planner import TEACHERS, lateral_frame, plan_actions
 
 
@@ -63,8 +64,7 @@ def main() -> None:
                 best = jnp.where(larger[:, None], lat, best)
                 success = success | (~done & info["success"])
                 done = done | term | trunc
-                states = jax.tree.map(lambda a, b: jnp.where(done.reshape((-1,) + (1,) * (a.ndim - 1)), a, b),
-                                      states, nxt)
+                states = freeze_finished(done, states, nxt)
                 return (states, done, best, success), None
 
             n = args.episodes
