@@ -81,6 +81,10 @@ class TrainConfig:
     bc_buffer_batch: int = 256  # samples of that buffer added to every minibatch's distillation term
     bc_hard_weight: float = 0.0  # hard-example weight beta: sample i counts 1 + beta e_i / e_mean (0: plain mean)
     bc_teacher: str = "local"  # planner preset of the teacher: a quadjax.planner.TEACHERS key
+    # Multiple-choice distillation: the teacher labels each sample with its acceptable detours, one per quadrant
+    # (quadjax.planner.plan_corner_actions; needs a teacher with corner_tolerance_m > 0, e.g. "quadrant"), and the
+    # student is regressed on the nearest (quadjax.losses.distillation_sums). False: the one plan, plain MSE.
+    bc_candidates: bool = False
 
     # --- observation normalisation (not in the thesis; statistics live in the train state/checkpoint) ---
     obs_norm: str = "nav"  # "none", "nav" (navigation values only) or "all" (also the LiDAR image)
@@ -171,6 +175,12 @@ class TrainConfig:
         from quadjax.planner import TEACHERS  # the one list of teacher presets
 
         need(self.bc_teacher in TEACHERS, "bc_teacher", f"must be one of {tuple(TEACHERS)}")
+        if self.bc_candidates:
+            teacher = TEACHERS[self.bc_teacher]
+            need(teacher.corner_tolerance_m > 0.0 and teacher.objective == "bottleneck"
+                 and teacher.escape_shift_cells == 0, "bc_candidates",
+                 "needs a quadrant teacher (bc_teacher with corner_tolerance_m > 0, the bottleneck objective and "
+                 f"no escape), e.g. 'quadrant'; bc_teacher is {self.bc_teacher!r}")
         need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")
         need(self.lr_schedule in LR_SCHEDULES, "lr_schedule", f"must be one of {LR_SCHEDULES}")
         need(0.0 < self.adam_eps <= 1.0, "adam_eps", "must be in (0, 1]")

@@ -119,8 +119,17 @@ def distillation_sums(mean: jax.Array, label: jax.Array, mask: jax.Array,
     ``hard_weight`` beta > 0 weights each labelled sample by w_i = 1 + beta e_i / e_mean (e_i its squared error,
     e_mean the mean over the labelled samples, both without gradient): hard-example mining, so that the few
     states where the student is far from the teacher (the onset of a detour) are not averaged away by the many
-    it already imitates. beta = 0 (the default) is the plain mean, w = 1."""
-    err = jnp.sum(jnp.square(mean - label), axis=-1)
+    it already imitates. beta = 0 (the default) is the plain mean, w = 1.
+
+    ``label`` of shape (..., K, action_dim), one more axis than ``mean``: K candidate labels per sample, all
+    acceptable (the quadrant teacher's plans, `quadjax.planner.plan_corner_actions`), and the error is the
+    nearest one's, e_i = min_k |mu(o_i) - a_ik|^2 -- the multiple-choice (winner-takes-all) loss of
+    Guzman-Rivera et al. 2012. Where the teacher's acceptable detours are several (the corners round a shell)
+    the student is pulled to the one it already leans to, not to their mean (straight into the shell)."""
+    if label.ndim == mean.ndim + 1:  # static: candidates
+        err = jnp.min(jnp.sum(jnp.square(mean[..., None, :] - label), axis=-1), axis=-1)
+    else:
+        err = jnp.sum(jnp.square(mean - label), axis=-1)
     if hard_weight > 0.0:  # static: the default compiles none of it
         e = jax.lax.stop_gradient(err)
         e_mean = jnp.sum(mask * e) / jnp.maximum(jnp.sum(mask), 1.0)

@@ -43,6 +43,8 @@ Receding-horizon plan, recomputed at every agent step (pure JAX; jit and vmap ov
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import jax
 import jax.numpy as jnp
 from flax import struct
@@ -229,8 +231,16 @@ def widest_corridor(
 
     ``additive``: W_s = C_s + maxpool(W_{s+1}) instead of min(C_s, maxpool(W_{s+1})): the corridor of the
     largest *sum* of C (with C = -cost, `deficit_cost`: the least total cost); the value returned is that sum."""
-    num_s, num_g = cost.shape[0], cost.shape[1]
-    widest = widest_values(cost, shift, additive)
+    return trace_corridor(widest_values(cost, shift, additive), start, steps, dist_pen, shift)
+
+
+def trace_corridor(
+    widest: jax.Array, start: tuple[jax.Array, jax.Array], steps: jax.Array, dist_pen: jax.Array, shift: int
+) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """The forward trace of `widest_corridor` through the DP values W (S, G, G) of `widest_values`: from cell
+    ``start`` of slice 0, each slice to the neighbour (at most ``shift`` cells sideways) of largest
+    W - ``dist_pen``, up to slice ``steps``: (cell ix, cell iy there, W at the start)."""
+    num_s, num_g = widest.shape[0], widest.shape[1]
     k = 2 * shift + 1
     padded = jnp.pad(widest - dist_pen[None], ((0, 0), (shift, shift), (shift, shift)), constant_values=2 * NEG)
 
@@ -249,20 +259,24 @@ def widest_corridor(
     return ix, iy, bottleneck
 
 
-def plan_offset(
-    path: qpath.Path,
-    centers: jax.Array,
-    radii: jax.Array,
-    mask: jax.Array,
-    position: jax.Array,
-    u_closest: jax.Array,
-    lookahead_m: float,
-    action_scale_m: float,
-    safety_radius_m: float,
-    planner: PlannerParams,
-) -> tuple[jax.Array, jax.Array]:
-    """(world-frame offset at the lookahead point (3,), the plan's value ()) for one state: its bottleneck
-    clearance, or for the ``deficit`` objective minus its total cost."""
+class _Problem(NamedTuple):
+    """One state's planning problem: slice costs, the trace's tie terms, its start and the lateral axes."""
+
+    cost: jax.Array  # (S, G, G) clearance (or the deficit objective's reward); NEG out of reach
+    dist_pen: jax.Array  # (G, G) subtracted from W when tracing: ties to the path, the side bias, follow
+    start: tuple[jax.Array, jax.Array]  # the quadcopter's cell at slice 0
+    steps: jax.Array  # the lookahead slice
+    side: jax.Array  # (2,) the quadcopter's displacement direction on the h/v grid, or 0 (`_side`)
+    grid: jax.Array  # (G,) cell coordinates
+    h: jax.Array  # (S, 3) lateral axes of the slices
+    v: jax.Array
+
+
+def _problem(
+    path: qpath.Path, centers: jax.Array, radii: jax.Array, mask: jax.Array, position: jax.Array,
+    u_closest: jax.Array, lookahead_m: float, action_scale_m: float, safety_radius_m: float, planner: PlannerParams,
+) -> _Problem:
+    """Steps 1-2 of the module docstring and the trace's tie terms, before the objective's transformations."""
     num_s, num_g = planner.num_slices, planner.num_cells
     half = (num_g - 1) // 2
     grid = (jnp.arange(num_g, dtype=jnp.float32) - half) * planner.cell_m
@@ -288,25 +302,75 @@ def plan_offset(
     steps = jnp.clip(jnp.round(lookahead_m / planner.slice_m).astype(jnp.int32), 1, num_s - 1)
     dist_pen = planner.tie_break_per_m * jnp.sqrt(grid[:, None] ** 2 + grid[None, :] ** 2)
     dist_pen = dist_pen - planner.side_bias_per_m * (grid[:, None] + grid[None, :])
-    side = _side(rel @ h[0], rel @ v[0])  # the quadcopter's displacement direction on the h/v grid, or 0
+    side = _side(rel @ h[0], rel @ v[0])
     if planner.follow_per_m > 0.0:  # static
         dist_pen = dist_pen - planner.follow_per_m * (grid[:, None] * side[0] + grid[None, :] * side[1])
-    additive = planner.objective == "deficit"  # static
-    if additive:
+    if planner.objective == "deficit":  # static
         cost = deficit_cost(cost, planner.clearance_cap_m)
-    if planner.clearance_step_m > 0.0 and not additive:  # static: see `PlannerParams.clearance_step_m`
+    elif planner.clearance_step_m > 0.0:  # static: see `PlannerParams.clearance_step_m`
         cost = jnp.where(cost > 0.5 * NEG, jnp.floor(cost / planner.clearance_step_m) * planner.clearance_step_m,
                          cost)
+    return _Problem(cost, dist_pen, (ix, iy), steps, side, grid, h, v)
+
+
+def plan_offset(
+    path: qpath.Path,
+    centers: jax.Array,
+    radii: jax.Array,
+    mask: jax.Array,
+    position: jax.Array,
+    u_closest: jax.Array,
+    lookahead_m: float,
+    action_scale_m: float,
+    safety_radius_m: float,
+    planner: PlannerParams,
+) -> tuple[jax.Array, jax.Array]:
+    """(world-frame offset at the lookahead point (3,), the plan's value ()) for one state: its bottleneck
+    clearance, or for the ``deficit`` objective minus its total cost."""
+    pb = _problem(path, centers, radii, mask, position, u_closest, lookahead_m, action_scale_m, safety_radius_m,
+                  planner)
+    cost = pb.cost
+    additive = planner.objective == "deficit"  # static
     if planner.corner_tolerance_m > 0.0 and not additive:  # static: see `PlannerParams.corner_tolerance_m`
-        cost = _quadrant_cost(cost, grid, side, (ix, iy), steps, planner.corner_tolerance_m)
-    jx, jy, value = widest_corridor(cost, (ix, iy), steps, dist_pen, 1, additive)
+        confined, widths = _quadrants(pb)
+        cost = confined[_quadrant_choice(widths, pb.side, planner.corner_tolerance_m)[1]]
+    jx, jy, value = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, 1, additive)
     if planner.escape_shift_cells > 0:  # static: the default compiles none of it
         # bottleneck < 0 / a deficit sum with at least one blocked slice: no corridor stays clear
         blocked = value <= -BLOCKED_COST if additive else value < 0.0
-        ex, ey, escape = widest_corridor(cost, (ix, iy), steps, dist_pen, planner.escape_shift_cells, additive)
+        ex, ey, escape = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, planner.escape_shift_cells, additive)
         jx, jy, value = (jnp.where(blocked, a, b) for a, b in ((ex, jx), (ey, jy), (escape, value)))
-    offset = grid[jx] * h[steps] + grid[jy] * v[steps]
+    offset = pb.grid[jx] * pb.h[pb.steps] + pb.grid[jy] * pb.v[pb.steps]
     return offset, value
+
+
+def plan_corner_offsets(
+    path: qpath.Path, centers: jax.Array, radii: jax.Array, mask: jax.Array, position: jax.Array,
+    u_closest: jax.Array, lookahead_m: float, action_scale_m: float, safety_radius_m: float, planner: PlannerParams,
+) -> tuple[jax.Array, jax.Array]:
+    """The quadrant teacher's *set* of acceptable plans: (world-frame offsets at the lookahead point (4, 3), their
+    bottlenecks (4,)), one per quadrant of `QUADRANTS`, the plan confined to it from the lookahead slice on.
+
+    A quadrant whose corridor does not keep the tolerance tau of ``corner_tolerance_m`` (see `PlannerParams`)
+    gets the chosen quadrant's plan instead -- the plan `plan_offset` returns with the same params -- so every
+    row is acceptable and the chosen plan is always one of them. For the multiple-choice distillation loss
+    (`quadjax.losses.distillation_sums` with a candidate axis): round a shell whose four corners are equally
+    good the student is taught "one of these", not their mean."""
+    if planner.objective != "bottleneck" or planner.corner_tolerance_m <= 0.0 or planner.escape_shift_cells > 0:
+        raise ValueError("plan_corner_offsets: needs PlannerParams.objective 'bottleneck', corner_tolerance_m > 0 "
+                         "and escape_shift_cells 0")
+    pb = _problem(path, centers, radii, mask, position, u_closest, lookahead_m, action_scale_m, safety_radius_m,
+                  planner)
+    confined, widths = _quadrants(pb)
+    ok, chosen = _quadrant_choice(widths, pb.side, planner.corner_tolerance_m)
+
+    def plan(cost):
+        jx, jy, value = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, 1)
+        return pb.grid[jx] * pb.h[pb.steps] + pb.grid[jy] * pb.v[pb.steps], value
+
+    offsets, values = jax.vmap(plan)(confined)
+    offsets = jnp.where(ok[:, None], offsets, offsets[chosen])
+    return offsets, jnp.where(ok, values, values[chosen])
 
 
 QUADRANTS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))  # (h, v) signs: left/up first
@@ -318,40 +382,65 @@ def _side(dx: jax.Array, dy: jax.Array) -> jax.Array:
     return jnp.where(norm > FOLLOW_MIN_M, jnp.stack([dx, dy]) / jnp.maximum(norm, 1e-6), 0.0)
 
 
-def _quadrant_cost(cost, grid, side, start, steps, tolerance: float) -> jax.Array:
-    """The slice costs confined to the chosen quadrant from the lookahead slice on (`corner_tolerance_m`)."""
-    late = (jnp.arange(cost.shape[0]) >= steps)[:, None, None]
-    signs = jnp.asarray(QUADRANTS, cost.dtype)
+def _quadrants(pb: _Problem) -> tuple[jax.Array, jax.Array]:
+    """(the slice costs confined to each quadrant of `QUADRANTS` from the lookahead slice on (4, S, G, G), each
+    quadrant's bottleneck from the quadcopter's cell (4,))."""
+    late = (jnp.arange(pb.cost.shape[0]) >= pb.steps)[:, None, None]
+    grid = pb.grid
 
     def confined(sign):
         inside = (grid[:, None] * sign[0] >= 0.0) & (grid[None, :] * sign[1] >= 0.0)
-        return jnp.where(late & ~inside[None], NEG, cost)
+        return jnp.where(late & ~inside[None], NEG, pb.cost)
 
-    widths = jnp.stack([widest_values(confined(sign), 1)[0, start[0], start[1]] for sign in signs])
+    costs = jnp.stack([confined(jnp.asarray(sign, pb.cost.dtype)) for sign in QUADRANTS])
+    widths = jnp.stack([widest_values(c, 1)[0, pb.start[0], pb.start[1]] for c in costs])
+    return costs, widths
+
+
+def _quadrant_choice(widths: jax.Array, side: jax.Array, tolerance: float) -> tuple[jax.Array, jax.Array]:
+    """(acceptable quadrants (4,) bool, the chosen one ()): every quadrant whose bottleneck reaches
+    max(min(best, tolerance), best - tolerance) is acceptable; of those the one toward ``side``, else left/up."""
+    signs = jnp.asarray(QUADRANTS, widths.dtype)
     best = jnp.max(widths)
     ok = widths >= jnp.maximum(jnp.minimum(best, tolerance), best - tolerance)
     pref = signs @ side + 1e-3 * (signs[:, 0] + signs[:, 1])
-    return confined(signs[jnp.argmax(jnp.where(ok, pref, -jnp.inf))])
+    return ok, jnp.argmax(jnp.where(ok, pref, -jnp.inf))
 
 
-def planner_action(state, params, planner: PlannerParams | None = None) -> jax.Array:
-    """The planner's action a in [-1, 1]^2 for one `quadjax.env.EnvState` (eq 3.27 inverted at the plan)."""
-    planner = DEFAULT if planner is None else planner
+def _plan_args(state, params, planner: PlannerParams) -> tuple:
+    """The arguments of `plan_offset` for one `quadjax.env.EnvState` (the visible spheres only if asked)."""
     world = state.world
     mask = world.mask
     if planner.visible_only:
         mask = qlidar.visible_spheres(
             state.quad[0:3], state.quad[3:6], world.centers, world.radii, mask, params.lidar_range_m
         )
-    offset, _ = plan_offset(
-        world.path, world.centers, world.radii, mask, state.quad[0:3], state.u_path,
-        params.lookahead_m, params.action_scale_m, params.safety_radius_m, planner,
-    )
+    return (world.path, world.centers, world.radii, mask, state.quad[0:3], state.u_path,
+            params.lookahead_m, params.action_scale_m, params.safety_radius_m, planner)
+
+
+def _offset_action(offset: jax.Array, state, params) -> jax.Array:
+    """A world-frame offset (..., 3) at the lookahead point as the action in [-1, 1]^2 (eq 3.27 inverted)."""
+    world = state.world
     u_look = jnp.minimum(state.u_path + params.lookahead_m, world.path.length)
     _, _, n, b = qpath.frame(world.path, u_look)
     scale = jnp.maximum(params.action_scale_m, 1e-6)
-    action = jnp.stack([offset @ n, offset @ b]) / scale
+    action = jnp.stack([offset @ n, offset @ b], axis=-1) / scale
     return jnp.clip(jnp.where(jnp.isfinite(action), action, 0.0), -1.0, 1.0)
+
+
+def planner_action(state, params, planner: PlannerParams | None = None) -> jax.Array:
+    """The planner's action a in [-1, 1]^2 for one `quadjax.env.EnvState` (eq 3.27 inverted at the plan)."""
+    planner = DEFAULT if planner is None else planner
+    offset, _ = plan_offset(*_plan_args(state, params, planner))
+    return _offset_action(offset, state, params)
+
+
+def planner_corner_actions(state, params, planner: PlannerParams) -> jax.Array:
+    """`plan_corner_offsets` as actions (4, 2) for one `quadjax.env.EnvState`: the quadrant teacher's acceptable
+    plans (its own choice among them, the others replaced by it where out of tolerance)."""
+    offsets, _ = plan_corner_offsets(*_plan_args(state, params, planner))
+    return _offset_action(offsets, state, params)
 
 
 #: The planner of the upper-bound rows: 20 m horizon, +-14 m (the action square's corners), every sphere of the
@@ -397,6 +486,12 @@ TEACHER = TEACHERS["local"]
 def plan_actions(states, params, planner: PlannerParams) -> jax.Array:
     """`planner_action` for a batch of `quadjax.env.EnvState` (leading axis), e.g. the distillation teacher."""
     return jax.vmap(planner_action, in_axes=(0, None, None))(states, params, planner)
+
+
+def plan_corner_actions(states, params, planner: PlannerParams) -> jax.Array:
+    """`planner_corner_actions` for a batch of `quadjax.env.EnvState`: (batch, 4, 2), the candidate labels of the
+    multiple-choice distillation loss (``bc_candidates`` of `quadjax.config.TrainConfig`)."""
+    return jax.vmap(planner_corner_actions, in_axes=(0, None, None))(states, params, planner)
 
 
 def make_planner_policy(planner: PlannerParams | None = None):

@@ -128,12 +128,13 @@ class Batch(NamedTuple):
     label_mask: jax.Array | None  # 1 where the sample carries a teacher label; None without a teacher
 
 
-def planner_teacher(preset: str = "local") -> Callable[[Any, Any], jax.Array]:
+def planner_teacher(preset: str = "local", candidates: bool = False) -> Callable[[Any, Any], jax.Array]:
     """The default teacher: `quadjax.planner`'s privileged plan (preset ``bc_teacher`` of
-    `quadjax.planner.TEACHERS`) for a batch of `quadjax.env.EnvState`."""
-    from quadjax.planner import TEACHERS, plan_actions
+    `quadjax.planner.TEACHERS`) for a batch of `quadjax.env.EnvState`: actions (batch, action_dim), or with
+    ``candidates`` the quadrant teacher's acceptable plans (batch, 4, action_dim) (`plan_corner_actions`)."""
+    from quadjax.planner import TEACHERS, plan_actions, plan_corner_actions
 
-    return partial(plan_actions, planner=TEACHERS[preset])
+    return partial(plan_corner_actions if candidates else plan_actions, planner=TEACHERS[preset])
 
 
 @struct.dataclass
@@ -144,7 +145,7 @@ class LabelBuffer:
     current statistics when used."""
 
     obs: Obs  # raw observations (size, ...)
-    label: jax.Array  # teacher actions (size, action_dim)
+    label: jax.Array  # teacher actions (size, action_dim), or candidates (size, K, action_dim)
     count: jax.Array  # int32: samples written so far (the ring is full once count >= size)
 
 
@@ -222,7 +223,7 @@ def make_trainer(
     batch_size, num_minibatches = config.batch_size, config.num_minibatches
     num_updates = config.num_updates
     distill = config.bc_coef > 0.0 or config.bc_coef_final > 0.0
-    teacher = planner_teacher(config.bc_teacher) if teacher is None else teacher
+    teacher = planner_teacher(config.bc_teacher, config.bc_candidates) if teacher is None else teacher
     labels_per_step = config.bc_envs_per_step
     use_buffer = distill and config.bc_buffer > 0
 
@@ -254,9 +255,11 @@ def make_trainer(
         buffer = None
         if use_buffer:
             size = config.bc_buffer
+            # the teacher's label shape: (action_dim,), or (K, action_dim) for a teacher of candidate labels
+            label_shape = jax.eval_shape(teacher, jax.tree.map(lambda x: x[:1], env_state), env_params).shape[1:]
             buffer = LabelBuffer(
                 obs={k: jnp.zeros((size, *v.shape[1:]), v.dtype) for k, v in obs.items()},
-                label=jnp.zeros((size, network.action_dim), jnp.float32),
+                label=jnp.zeros((size, *label_shape), jnp.float32),
                 count=jnp.zeros((), jnp.int32),
             )
         return RunnerState(train_state, env_state, obs, obs_norm, key, jnp.zeros((), jnp.int32), buffer)
@@ -278,7 +281,7 @@ def make_trainer(
                 pick = jax.random.choice(jax.random.fold_in(step_key, 1), num_envs, (labels_per_step,), replace=False,
                                          p=weight / jnp.sum(weight))
                 taught = teacher(jax.tree.map(lambda x: x[pick], env_state), env_params)
-                label = jnp.zeros((num_envs, taught.shape[-1]), jnp.float32).at[pick].set(taught)
+                label = jnp.zeros((num_envs, *taught.shape[1:]), jnp.float32).at[pick].set(taught)
                 label_mask = jnp.zeros((num_envs,), jnp.float32).at[pick].set(1.0)
                 fresh = (jax.tree.map(lambda x: x[pick], obs), taught) if use_buffer else None  # raw, for the buffer
             k_action, k_env = jax.random.split(step_key)

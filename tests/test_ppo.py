@@ -353,6 +353,63 @@ def test_distillation_loss_and_weight_against_numpy():
     np.testing.assert_allclose(weights, [2.0, 2.0 - 1.5 * 2 / 5, 0.5, 0.5], rtol=1e-6)
 
 
+def test_multiple_choice_distillation_takes_the_nearest_candidate_against_numpy():
+    """Labels with a candidate axis (sample, K, action): the error is the nearest candidate's, min_k |mu - a_k|^2
+    (with hard-example weights on that error), its gradient pulls toward that candidate only, and one candidate
+    is the plain loss."""
+    rng = np.random.default_rng(4)
+    mean, cands = rng.normal(size=(12, 2)), rng.normal(size=(12, 4, 2))
+    mask = (rng.random(12) < 0.6).astype(np.float32)
+    mask[0] = 1.0
+    errs = np.sum((mean[:, None] - cands) ** 2, -1)
+    nearest = np.argmin(errs, -1)
+    e = errs[np.arange(12), nearest]
+    total, count = losses.distillation_sums(jnp.asarray(mean), jnp.asarray(cands), jnp.asarray(mask))
+    np.testing.assert_allclose([float(total), float(count)], [np.sum(mask * e), mask.sum()], rtol=1e-5)
+    w = mask * (1.0 + 2.0 * e / (np.sum(mask * e) / mask.sum()))
+    hard = losses.distillation_sums(jnp.asarray(mean), jnp.asarray(cands), jnp.asarray(mask), 2.0)
+    np.testing.assert_allclose([float(x) for x in hard], [np.sum(w * e), w.sum()], rtol=1e-5)
+    grad = jax.grad(lambda m: losses.distillation_sums(m, jnp.asarray(cands), jnp.asarray(mask))[0])(jnp.asarray(mean))
+    np.testing.assert_allclose(np.asarray(grad), 2.0 * mask[:, None] * (mean - cands[np.arange(12), nearest]),
+                               rtol=1e-4, atol=1e-6)
+    one = losses.distillation_sums(jnp.asarray(mean), jnp.asarray(cands[:, :1]), jnp.asarray(mask))
+    ref = losses.distillation_sums(jnp.asarray(mean), jnp.asarray(cands[:, 0]), jnp.asarray(mask))
+    assert [float(x) for x in one] == [float(x) for x in ref]
+
+
+def test_multiple_choice_distillation_learns_one_mode_where_the_mean_of_two_is_wrong():
+    """A teacher with two acceptable actions per state, +target and -target (a symmetric detour): regressed on
+    either one at random (plain MSE), the student learns their mean, 0 -- neither; with both as candidates
+    (the multiple-choice loss) it learns one of them, |mu| ~ |target|. Candidate labels go through the aggregated
+    buffer with their axis."""
+    base = dict(**TINY, total_steps=8 * 16 * 60, learning_rate=3e-3, ent_coef=0.0, bc_coef=5.0, bc_coef_final=5.0,
+                bc_labels=64, bc_buffer=256, bc_buffer_batch=32)
+    config = TrainConfig(**base)
+
+    def both(states, params):
+        return jnp.stack([states.target, -states.target], axis=1)
+
+    def either(states, params):  # one of the two, by a coin that the student cannot see
+        coin = jnp.sign(jnp.sin(1e4 * jnp.sum(states.target, -1)))[:, None]
+        return coin * states.target
+
+    targets = jax.random.uniform(jax.random.PRNGKey(5), (64, 2), minval=0.3, maxval=0.8)
+    targets = targets * jnp.sign(jax.random.normal(jax.random.PRNGKey(6), (64, 2)))
+    obs = {"lidar": jnp.zeros((64, 15, 15)), "nav": jnp.zeros((64, 12)).at[:, :2].set(targets)}
+    reach = {}
+    for name, teacher in (("both", both), ("either", either)):
+        trainer = ppo.make_trainer(config, env=ConstantRewardEnv(episode_length=8), teacher=teacher)
+        runner, metrics = jax.jit(trainer.train)(ppo.seed_key(0))
+        assert np.all(np.isfinite(np.asarray(metrics["loss_bc"])))
+        action = ppo.make_policy_apply(config)(runner.train_state.params, runner.obs_norm, obs)
+        reach[name] = float(jnp.mean(jnp.linalg.norm(action, axis=-1) / jnp.linalg.norm(targets, axis=-1)))
+        if name == "both":
+            assert runner.bc_buffer.label.shape == (256, 2, 2)
+            stored = np.asarray(runner.bc_buffer.label)
+            np.testing.assert_allclose(stored[:, 1], -stored[:, 0])
+    assert reach["both"] > 0.8 and reach["either"] < 0.5, reach
+
+
 def test_distillation_teaches_a_mapping_the_reward_does_not():
     """The reward (ConstantRewardEnv) ignores the action, so only the behaviour-cloning term can move the
     policy mean; the teacher's state-dependent action -target must be learned from the labelled samples."""
