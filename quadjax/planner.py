@@ -39,6 +39,10 @@ Receding-horizon plan, recomputed at every agent step (pure JAX; jit and vmap ov
    sum over slices of the squared clearance deficit (``clearance_cap_m`` - C)^2, blocked slices costing more
    than any free corridor (`deficit_cost`), the same DP with a sum in place of the min. The widest path gives
    room only at its tightest point; the deficit corridor at every sphere it passes.
+7. **Corner set** (`plan_corner_offsets`, for ``corner_tolerance_m`` > 0): instead of the one plan, the plan of
+   every quadrant whose corridor is acceptable (within the tolerance of the best), the chosen plan in the rows
+   of the others: the labels of the multiple-choice distillation loss (``bc_candidates``), with which a student
+   learns one of several equally good detours instead of their mean.
 """
 
 from __future__ import annotations

@@ -192,6 +192,41 @@ def test_quadrant_teacher_takes_the_displaced_or_left_up_quadrant_among_those_wi
         assert side(quadrant, y, z) == want, (y, z)
 
 
+@pytest.mark.parametrize("centre_h, acceptable", [
+    (0.15, [[1, 1], [1, -1], [-1, 1], [-1, -1]]),  # every corner within the 1 m tolerance: four plans
+    (1.5, [[-1, 1], [-1, -1]]),  # the left-hand corners 2 m narrower: the right-hand two, the chosen one twice
+])
+def test_corner_set_holds_one_plan_per_acceptable_quadrant_and_the_teachers_choice(centre_h, acceptable):
+    """`plan_corner_offsets` round the large sphere of the quadrant test: each acceptable quadrant's plan is a
+    corner detour in that quadrant; an unacceptable quadrant's row is the chosen plan (`plan_offset` with the
+    same params), which is always in the set; as actions (`planner_corner_actions`) the rows are those offsets
+    in the lookahead point's n/b frame."""
+    env = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [[16.0, centre_h, 0.0]], [10.5]))
+    _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
+    world = state.world
+    h, v = planner.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
+    quadrant = planner.TEACHERS["quadrant"]
+    pos = jnp.zeros(3, jnp.float32)
+    args = (world.path, world.centers, world.radii, world.mask, pos, jnp.float32(0.0), 5.0, 10.0, 1.0, quadrant)
+    offsets, values = planner.plan_corner_offsets(*args)
+    chosen, _ = planner.plan_offset(*args)
+    offsets, chosen = np.asarray(offsets), np.asarray(chosen)
+    signs = {tuple(int(x) for x in np.sign([o @ np.asarray(h), o @ np.asarray(v)])) for o in offsets}
+    assert signs == {tuple(a) for a in acceptable}
+    assert np.all(np.linalg.norm(offsets, axis=-1) > 5.0)  # corner detours, not the path
+    assert np.min(np.abs(offsets - chosen).max(-1)) == 0.0
+    for row, sign in zip(offsets, planner.QUADRANTS, strict=True):  # each row: its quadrant's plan, or the chosen one
+        in_quadrant = np.sign([row @ np.asarray(h), row @ np.asarray(v)]).tolist() == list(sign)
+        assert in_quadrant or np.array_equal(row, chosen)
+    assert np.all(np.asarray(values) > 0.0)
+    state = state.replace(quad=state.quad.at[0:3].set(pos), u_path=jnp.float32(0.0))
+    actions = np.asarray(planner.planner_corner_actions(state, env.default_params, quadrant))
+    _, _, n, b = qpath.frame(world.path, jnp.float32(5.0))
+    np.testing.assert_allclose(actions, np.clip(offsets @ np.stack([n, b], 1) / 10.0, -1, 1), atol=1e-5)
+    with pytest.raises(ValueError, match="corner_tolerance_m"):
+        planner.plan_corner_offsets(*args[:-1], planner.DEFAULT)
+
+
 def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
     """Closed loop through the env's controller and action space: the sphere covers the path.
 

@@ -85,6 +85,7 @@ def test_cli_overrides_and_coercion(tmp_path):
         ({"seed": -1}, ["seed"]),
         ({"actor_hidden": [128, 0]}, ["actor_hidden"]),
         ({"bc_hard_weight": -0.5}, ["bc_hard_weight"]),
+        ({"bc_candidates": True, "bc_teacher": "full"}, ["bc_candidates"]),  # needs a quadrant teacher
     ],
 )
 def test_bad_config_values_are_rejected_naming_the_field(data, names):
