@@ -365,14 +365,15 @@ def plan_corner_offsets(
                          "and escape_shift_cells 0")
     pb = _problem(path, centers, radii, mask, position, u_closest, lookahead_m, action_scale_m, safety_radius_m,
                   planner)
-    confined, widths = _quadrants(pb)
+    confined, widest = _quadrants(pb, values=True)
+    widths = widest[:, 0, pb.start[0], pb.start[1]]
     ok, chosen = _quadrant_choice(widths, pb.side, planner.corner_tolerance_m)
 
-    def plan(cost):
-        jx, jy, value = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, 1)
+    def plan(w):
+        jx, jy, value = trace_corridor(w, pb.start, pb.steps, pb.dist_pen, 1)
         return pb.grid[jx] * pb.h[pb.steps] + pb.grid[jy] * pb.v[pb.steps], value
 
-    offsets, values = jax.vmap(plan)(confined)
+    offsets, values = jax.vmap(plan)(widest)
     offsets = jnp.where(ok[:, None], offsets, offsets[chosen])
     return offsets, jnp.where(ok, values, values[chosen])
 
@@ -386,9 +387,10 @@ def _side(dx: jax.Array, dy: jax.Array) -> jax.Array:
     return jnp.where(norm > FOLLOW_MIN_M, jnp.stack([dx, dy]) / jnp.maximum(norm, 1e-6), 0.0)
 
 
-def _quadrants(pb: _Problem) -> tuple[jax.Array, jax.Array]:
+def _quadrants(pb: _Problem, values: bool = False) -> tuple[jax.Array, jax.Array]:
     """(the slice costs confined to each quadrant of `QUADRANTS` from the lookahead slice on (4, S, G, G), each
-    quadrant's bottleneck from the quadcopter's cell (4,))."""
+    quadrant's bottleneck from the quadcopter's cell (4,); with ``values``, in its place each quadrant's DP
+    values W (4, S, G, G) of `widest_values`)."""
     late = (jnp.arange(pb.cost.shape[0]) >= pb.steps)[:, None, None]
     grid = pb.grid
 
@@ -397,8 +399,10 @@ def _quadrants(pb: _Problem) -> tuple[jax.Array, jax.Array]:
         return jnp.where(late & ~inside[None], NEG, pb.cost)
 
     costs = jnp.stack([confined(jnp.asarray(sign, pb.cost.dtype)) for sign in QUADRANTS])
-    widths = jnp.stack([widest_values(c, 1)[0, pb.start[0], pb.start[1]] for c in costs])
-    return costs, widths
+    widest = [widest_values(c, 1) for c in costs]
+    if values:  # static
+        return costs, jnp.stack(widest)
+    return costs, jnp.stack([w[0, pb.start[0], pb.start[1]] for w in widest])
 
 
 def _quadrant_choice(widths: jax.Array, side: jax.Array, tolerance: float) -> tuple[jax.Array, jax.Array]:
