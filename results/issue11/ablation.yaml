@@ -116,3 +116,9 @@
   seeds:
     1: [results/issue11/s12/shquad1_sub_s12345.json, results/issue11/s12/shquad1_sub_s31337.json]
     2: [results/issue11/s12/shquad2_sub_s12345.json, results/issue11/s12/shquad2_sub_s31337.json]
+"dagger_shells_quadrant_13m + multiple-choice distillation on the quadrant teacher's acceptable corners (s13 corners)":
+  config: configs/dagger_shells_corners_13m.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s13/corners1_sub_s12345.json, results/issue11/s13/corners1_sub_s31337.json]
+    2: [results/issue11/s13/corners2_sub_s12345.json, results/issue11/s13/corners2_sub_s31337.json]
