@@ -477,6 +477,9 @@ DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 #: "quadrant" -- `DEFAULT` choosing its quadrant first (``corner_tolerance_m`` 1 m: every quadrant whose
 #: corridor keeps max(min(best, 1 m), best - 1 m) is acceptable), toward the quadcopter's displacement, else
 #: left/up, so that round a shell whose corners differ by less than a metre the corner does not hang on them.
+#: "near" -- `DEFAULT` with a 12 m horizon: its detours begin 8 m later, where a wall's opening spans more than the
+#: scan's 24-degree ray spacing, so the student's observation shows which way the teacher turns (as a policy
+#: wall_gap, expert, forest and proficient 30/30 each, dead-end 0/30: a closed shell needs the early detour).
 VISIBLE = PlannerParams(horizon_m=20.0, max_spheres=128, visible_only=True)
 TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
@@ -487,6 +490,7 @@ TEACHERS = {
     "deficit": DEFAULT.replace(objective="deficit"),
     "consistent": DEFAULT.replace(clearance_step_m=0.5, follow_per_m=0.01),
     "quadrant": DEFAULT.replace(corner_tolerance_m=1.0),
+    "near": DEFAULT.replace(horizon_m=12.0),
 }
 TEACHER = TEACHERS["local"]
 
