@@ -4,7 +4,9 @@ actually reaches (issue 11).
     python scripts/labels_along_flight.py --scenario dead_end --teachers full escape --every 10
 
 One episode (``--seed``) of ``--policy`` (default: the shipped student); every ``--every`` agent steps prints
-the position, the distance from the x axis, the policy's action and each teacher preset's label in that state.
+the position, the distance from the x axis, the policy's action and each teacher preset's label in that state;
+``--corners`` adds the quadrant teacher's set of acceptable plans (`quadjax.planner.planner_corner_actions`, the
+candidate labels of ``bc_candidates``).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import jax
 import numpy as np
 
 import quadjax.env as qenv
-from quadjax.planner import TEACHERS, planner_action
+from quadjax.planner import TEACHERS, planner_action, planner_corner_actions
 from quadjax.policy import load_policy_fn
 
 
@@ -27,6 +29,7 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--every", type=int, default=10)
     p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--corners", action="store_true", help="also the quadrant teacher's corner set")
     args = p.parse_args()
     env = qenv.make(args.scenario)
     params = env.default_params
@@ -36,6 +39,9 @@ def main() -> None:
         return jax.jit(lambda s: planner_action(s, params, preset))
 
     labels = {name: teacher(TEACHERS[name].validate()) for name in args.teachers}
+    if args.corners:
+        quadrant = TEACHERS["quadrant"].validate()
+        labels["corners"] = jax.jit(lambda s: planner_corner_actions(s, params, quadrant))
     act = jax.jit(lambda o, k: policy(jax.tree.map(lambda x: x[None], o), k)[0])
     key = jax.random.PRNGKey(args.seed)
     obs, state = reset(key, params)
@@ -44,7 +50,7 @@ def main() -> None:
         a = act(obs, k_act)
         if t % args.every == 0:
             q = np.asarray(state.quad)
-            taught = "  ".join(f"{n} {np.asarray(f(state)).round(2)}" for n, f in labels.items())
+            taught = "  ".join(f"{n} {np.asarray(f(state)).round(2).tolist()}" for n, f in labels.items())
             print(f"t {t:4d}  x {q[0]:6.1f}  off-axis {np.hypot(q[1], q[2]):4.1f} m  policy {np.asarray(a).round(2)}"
                   f"  {taught}")
         obs, state, _, term, trunc, info = step(k_env, state, a, params)
