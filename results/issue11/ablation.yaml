@@ -122,3 +122,9 @@
   seeds:
     1: [results/issue11/s13/corners1_sub_s12345.json, results/issue11/s13/corners1_sub_s31337.json]
     2: [results/issue11/s13/corners2_sub_s12345.json, results/issue11/s13/corners2_sub_s31337.json]
+"dagger_clutter_13m + the near teacher (the evaluation planner with a 12 m horizon; s13 near)":
+  config: configs/dagger_clutter_13m_near.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s13/near1_sub_s12345.json, results/issue11/s13/near1_sub_s31337.json]
+    2: [results/issue11/s13/near2_sub_s12345.json, results/issue11/s13/near2_sub_s31337.json]
