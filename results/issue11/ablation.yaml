@@ -128,3 +128,4 @@
   seeds:
     1: [results/issue11/s13/near1_sub_s12345.json, results/issue11/s13/near1_sub_s31337.json]
     2: [results/issue11/s13/near2_sub_s12345.json, results/issue11/s13/near2_sub_s31337.json]
+    3: [results/issue11/s13/near3_sub_s12345.json, results/issue11/s13/near3_sub_s31337.json]
