@@ -176,9 +176,7 @@ class TrainConfig:
 
         need(self.bc_teacher in TEACHERS, "bc_teacher", f"must be one of {tuple(TEACHERS)}")
         if self.bc_candidates:
-            teacher = TEACHERS[self.bc_teacher]
-            need(teacher.corner_tolerance_m > 0.0 and teacher.objective == "bottleneck"
-                 and teacher.escape_shift_cells == 0, "bc_candidates",
+            need(TEACHERS[self.bc_teacher].has_corner_set, "bc_candidates",
                  "needs a quadrant teacher (bc_teacher with corner_tolerance_m > 0, the bottleneck objective and "
                  f"no escape), e.g. 'quadrant'; bc_teacher is {self.bc_teacher!r}")
         need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")

@@ -101,6 +101,11 @@ class PlannerParams:
     corner_tolerance_m: float = 0.0
 
     @property
+    def has_corner_set(self) -> bool:
+        """Whether `plan_corner_offsets` applies: the quadrant choice on the bottleneck objective, no escape."""
+        return self.corner_tolerance_m > 0.0 and self.objective == "bottleneck" and self.escape_shift_cells == 0
+
+    @property
     def num_cells(self) -> int:
         return 2 * int(round(self.half_width_m / self.cell_m)) + 1
 
@@ -336,9 +341,12 @@ def plan_offset(
     cost = pb.cost
     additive = planner.objective == "deficit"  # static
     if planner.corner_tolerance_m > 0.0 and not additive:  # static: see `PlannerParams.corner_tolerance_m`
-        confined, widths = _quadrants(pb)
-        cost = confined[_quadrant_choice(widths, pb.side, planner.corner_tolerance_m)[1]]
-    jx, jy, value = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, 1, additive)
+        confined, widest = _quadrants(pb)
+        _, chosen = _quadrant_choice(widest[:, 0, pb.start[0], pb.start[1]], pb.side, planner.corner_tolerance_m)
+        cost = confined[chosen]
+        jx, jy, value = trace_corridor(widest[chosen], pb.start, pb.steps, pb.dist_pen, 1)
+    else:
+        jx, jy, value = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, 1, additive)
     if planner.escape_shift_cells > 0:  # static: the default compiles none of it
         # bottleneck < 0 / a deficit sum with at least one blocked slice: no corridor stays clear
         blocked = value <= -BLOCKED_COST if additive else value < 0.0
@@ -360,12 +368,12 @@ def plan_corner_offsets(
     row is acceptable and the chosen plan is always one of them. For the multiple-choice distillation loss
     (`quadjax.losses.distillation_sums` with a candidate axis): round a shell whose four corners are equally
     good the student is taught "one of these", not their mean."""
-    if planner.objective != "bottleneck" or planner.corner_tolerance_m <= 0.0 or planner.escape_shift_cells > 0:
+    if not planner.has_corner_set:
         raise ValueError("plan_corner_offsets: needs PlannerParams.objective 'bottleneck', corner_tolerance_m > 0 "
                          "and escape_shift_cells 0")
     pb = _problem(path, centers, radii, mask, position, u_closest, lookahead_m, action_scale_m, safety_radius_m,
                   planner)
-    confined, widest = _quadrants(pb, values=True)
+    confined, widest = _quadrants(pb)
     widths = widest[:, 0, pb.start[0], pb.start[1]]
     ok, chosen = _quadrant_choice(widths, pb.side, planner.corner_tolerance_m)
 
@@ -387,10 +395,9 @@ def _side(dx: jax.Array, dy: jax.Array) -> jax.Array:
     return jnp.where(norm > FOLLOW_MIN_M, jnp.stack([dx, dy]) / jnp.maximum(norm, 1e-6), 0.0)
 
 
-def _quadrants(pb: _Problem, values: bool = False) -> tuple[jax.Array, jax.Array]:
+def _quadrants(pb: _Problem) -> tuple[jax.Array, jax.Array]:
     """(the slice costs confined to each quadrant of `QUADRANTS` from the lookahead slice on (4, S, G, G), each
-    quadrant's bottleneck from the quadcopter's cell (4,); with ``values``, in its place each quadrant's DP
-    values W (4, S, G, G) of `widest_values`)."""
+    quadrant's DP values W (4, S, G, G) of `widest_values`; W[:, 0] at the quadcopter's cell is its bottleneck)."""
     late = (jnp.arange(pb.cost.shape[0]) >= pb.steps)[:, None, None]
     grid = pb.grid
 
@@ -399,10 +406,7 @@ def _quadrants(pb: _Problem, values: bool = False) -> tuple[jax.Array, jax.Array
         return jnp.where(late & ~inside[None], NEG, pb.cost)
 
     costs = jnp.stack([confined(jnp.asarray(sign, pb.cost.dtype)) for sign in QUADRANTS])
-    widest = [widest_values(c, 1) for c in costs]
-    if values:  # static
-        return costs, jnp.stack(widest)
-    return costs, jnp.stack([w[0, pb.start[0], pb.start[1]] for w in widest])
+    return costs, jnp.stack([widest_values(c, 1) for c in costs])
 
 
 def _quadrant_choice(widths: jax.Array, side: jax.Array, tolerance: float) -> tuple[jax.Array, jax.Array]:
