@@ -60,6 +60,7 @@ from quadjax.params import check_range
 NEG = -1e9  # blocked cell value
 FOLLOW_MIN_M = 0.5  # `PlannerParams.follow_per_m`: a displacement from the path shorter than this has no side
 OBJECTIVES = ("bottleneck", "deficit")
+LABEL_POINTS = ("lookahead", "peak")
 BLOCKED_COST = 1e4  # deficit objective: a slice inside a sphere's safety radius costs more than any free corridor
 
 
@@ -99,6 +100,17 @@ class PlannerParams:
     # toward the quadcopter's displacement (beyond FOLLOW_MIN_M) is taken, else left/up; the plan is then that
     # quadrant's. Round a shell or a cup the corner is then the same for every world that looks alike.
     corner_tolerance_m: float = 0.0
+    # Where on the plan the action is read: "lookahead" -- its offset at the lookahead slice (eq 3.27 inverted
+    # there); "peak" -- its offset at its first peak from the lookahead slice on (where its distance from the
+    # path stops growing): the displacement it is heading for. Round a closed obstacle the lookahead label ramps up
+    # over the approach along the 45-degree corridor (0.1 ... 0.6 on the dead end); the peak label asks for the
+    # corner from the first step the plan needs it, so a student that under-reacts still leaves early.
+    label_point: str = struct.field(pytree_node=False, default="lookahead")
+    # "peak" only: the peak is the label only where the plan gets there moving at least this many cells per
+    # slice on average (1: the corridor's steepest, a detour that is just in time; the lookahead label
+    # elsewhere). 0: always. Reading a far peak everywhere cuts corners round nearer spheres (as a policy:
+    # forest 87 %, slope 0).
+    peak_slope: float = 0.0
 
     @property
     def has_corner_set(self) -> bool:
@@ -127,8 +139,11 @@ class PlannerParams:
         check_range(o, "clearance_step_m", self.clearance_step_m, 0.0, 10.0)
         check_range(o, "follow_per_m", self.follow_per_m, 0.0, 1.0)
         check_range(o, "corner_tolerance_m", self.corner_tolerance_m, 0.0, 10.0)
+        check_range(o, "peak_slope", self.peak_slope, 0.0, 1.0)
         if self.objective not in OBJECTIVES:
             raise ValueError(f"PlannerParams.objective = {self.objective!r}: allowed {OBJECTIVES}")
+        if self.label_point not in LABEL_POINTS:
+            raise ValueError(f"PlannerParams.label_point = {self.label_point!r}: allowed {LABEL_POINTS}")
         return self
 
 
@@ -233,39 +248,60 @@ def widest_values(cost: jax.Array, shift: int, additive: bool = False) -> jax.Ar
 
 def widest_corridor(
     cost: jax.Array, start: tuple[jax.Array, jax.Array], steps: jax.Array, dist_pen: jax.Array, shift: int,
-    additive: bool = False,
-) -> tuple[jax.Array, jax.Array, jax.Array]:
+    additive: bool = False, peak: bool = False, peak_slope: float | jax.Array = 0.0,
+) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
     """Widest-path DP over slice costs (S, G, G) and its forward trace from cell ``start`` of slice 0, moving
-    at most ``shift`` cells sideways per slice: (cell ix, cell iy at slice ``steps``, bottleneck at start).
+    at most ``shift`` cells sideways per slice: (cell ix, cell iy at the label slice, bottleneck at start, the
+    label slice: ``steps``, or with ``peak`` that of the trace's first peak, `trace_corridor`).
 
     ``additive``: W_s = C_s + maxpool(W_{s+1}) instead of min(C_s, maxpool(W_{s+1})): the corridor of the
     largest *sum* of C (with C = -cost, `deficit_cost`: the least total cost); the value returned is that sum."""
-    return trace_corridor(widest_values(cost, shift, additive), start, steps, dist_pen, shift)
+    return trace_corridor(widest_values(cost, shift, additive), start, steps, dist_pen, shift, peak, peak_slope)
 
 
 def trace_corridor(
-    widest: jax.Array, start: tuple[jax.Array, jax.Array], steps: jax.Array, dist_pen: jax.Array, shift: int
-) -> tuple[jax.Array, jax.Array, jax.Array]:
+    widest: jax.Array, start: tuple[jax.Array, jax.Array], steps: jax.Array, dist_pen: jax.Array, shift: int,
+    peak: bool = False, peak_slope: float | jax.Array = 0.0,
+) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
     """The forward trace of `widest_corridor` through the DP values W (S, G, G) of `widest_values`: from cell
     ``start`` of slice 0, each slice to the neighbour (at most ``shift`` cells sideways) of largest
-    W - ``dist_pen``, up to slice ``steps``: (cell ix, cell iy there, W at the start)."""
+    W - ``dist_pen``: (cell ix, cell iy, W at the start, slice index) at slice ``steps``, or with ``peak``
+    (static) at the trace's first peak from ``steps`` on -- the slice from which its distance from the path (in
+    cells, Chebyshev: the action square's norm) stops growing, the displacement the plan is heading for -- where
+    the trace gets there moving at least ``peak_slope`` cells per slice on average (`PlannerParams.label_point`)."""
     num_s, num_g = widest.shape[0], widest.shape[1]
+    half = (num_g - 1) // 2
     k = 2 * shift + 1
     padded = jnp.pad(widest - dist_pen[None], ((0, 0), (shift, shift), (shift, shift)), constant_values=2 * NEG)
 
     def forward(carry, s):
-        ix, iy = carry
+        ix, iy, best = carry
         window = jax.lax.dynamic_slice(padded[s], (ix, iy), (k, k))  # neighbours ix-shift..ix+shift
         j = jnp.argmax(window.reshape(-1))
         moved = (jnp.clip(ix + j // k - shift, 0, num_g - 1), jnp.clip(iy + j % k - shift, 0, num_g - 1))
-        keep = s > steps  # trace only up to the lookahead slice (``steps`` may be traced)
-        ix, iy = jnp.where(keep, ix, moved[0]), jnp.where(keep, iy, moved[1])
-        return (ix, iy), None
+        if peak:  # static: trace on, keep the farthest cell from the lookahead slice on until the trace turns back
+            ix, iy = moved
+            far = jnp.maximum(jnp.abs(ix - half), jnp.abs(iy - half))  # Chebyshev: the action square's norm
+            passed = best[4] | ((s > steps) & (far < best[3]))
+            take = (s >= steps) & (far > best[3]) & ~passed
+            best = (*(jnp.where(take, a, b) for a, b in zip((ix, iy, s, far), best[:4], strict=True)), passed,
+                    *(jnp.where(s == steps, a, b) for a, b in zip((ix, iy), best[5:], strict=True)))
+        else:
+            keep = s > steps  # trace only up to the lookahead slice (``steps`` may be traced)
+            ix, iy = jnp.where(keep, ix, moved[0]), jnp.where(keep, iy, moved[1])
+        return (ix, iy, best), None
 
-    ix, iy = start
-    bottleneck = widest[0, ix, iy]
-    (ix, iy), _ = jax.lax.scan(forward, (ix, iy), jnp.arange(1, num_s))
-    return ix, iy, bottleneck
+    ix0, iy0 = start
+    bottleneck = widest[0, ix0, iy0]
+    steps = jnp.asarray(steps, jnp.int32)
+    none = (ix0, iy0, steps, jnp.asarray(-1, jnp.int32), jnp.asarray(False), ix0, iy0)
+    (ix, iy, best), _ = jax.lax.scan(forward, (ix0, iy0, none), jnp.arange(1, num_s))
+    if not peak:
+        return ix, iy, bottleneck, steps
+    px, py, ps, _, _, lx, ly = best
+    moved = jnp.maximum(jnp.abs(px - ix0), jnp.abs(py - iy0))
+    urgent = moved >= peak_slope * ps
+    return jnp.where(urgent, px, lx), jnp.where(urgent, py, ly), bottleneck, jnp.where(urgent, ps, steps)
 
 
 class _Problem(NamedTuple):
@@ -340,19 +376,21 @@ def plan_offset(
                   planner)
     cost = pb.cost
     additive = planner.objective == "deficit"  # static
+    peak, slope = planner.label_point == "peak", planner.peak_slope  # static
     if planner.corner_tolerance_m > 0.0 and not additive:  # static: see `PlannerParams.corner_tolerance_m`
         confined, widest = _quadrants(pb)
         _, chosen = _quadrant_choice(widest[:, 0, pb.start[0], pb.start[1]], pb.side, planner.corner_tolerance_m)
         cost = confined[chosen]
-        jx, jy, value = trace_corridor(widest[chosen], pb.start, pb.steps, pb.dist_pen, 1)
+        jx, jy, value, js = trace_corridor(widest[chosen], pb.start, pb.steps, pb.dist_pen, 1, peak, slope)
     else:
-        jx, jy, value = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, 1, additive)
+        jx, jy, value, js = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, 1, additive, peak, slope)
     if planner.escape_shift_cells > 0:  # static: the default compiles none of it
         # bottleneck < 0 / a deficit sum with at least one blocked slice: no corridor stays clear
         blocked = value <= -BLOCKED_COST if additive else value < 0.0
-        ex, ey, escape = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, planner.escape_shift_cells, additive)
-        jx, jy, value = (jnp.where(blocked, a, b) for a, b in ((ex, jx), (ey, jy), (escape, value)))
-    offset = pb.grid[jx] * pb.h[pb.steps] + pb.grid[jy] * pb.v[pb.steps]
+        escape = widest_corridor(cost, pb.start, pb.steps, pb.dist_pen, planner.escape_shift_cells, additive, peak,
+                                 slope * planner.escape_shift_cells)
+        jx, jy, value, js = (jnp.where(blocked, a, b) for a, b in zip(escape, (jx, jy, value, js), strict=True))
+    offset = pb.grid[jx] * pb.h[js] + pb.grid[jy] * pb.v[js]
     return offset, value
 
 
@@ -378,8 +416,9 @@ def plan_corner_offsets(
     ok, chosen = _quadrant_choice(widths, pb.side, planner.corner_tolerance_m)
 
     def plan(w):
-        jx, jy, value = trace_corridor(w, pb.start, pb.steps, pb.dist_pen, 1)
-        return pb.grid[jx] * pb.h[pb.steps] + pb.grid[jy] * pb.v[pb.steps], value
+        jx, jy, value, js = trace_corridor(w, pb.start, pb.steps, pb.dist_pen, 1, planner.label_point == "peak",
+                                           planner.peak_slope)
+        return pb.grid[jx] * pb.h[js] + pb.grid[jy] * pb.v[js], value
 
     offsets, values = jax.vmap(plan)(widest)
     offsets = jnp.where(ok[:, None], offsets, offsets[chosen])
@@ -484,6 +523,8 @@ DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 #: "near" -- `DEFAULT` with a 12 m horizon: its detours begin 8 m later, where a wall's opening spans more than the
 #: scan's 24-degree ray spacing, so the student's observation shows which way the teacher turns (as a policy
 #: wall_gap, expert, forest and proficient 30/30 each, dead-end 0/30: a closed shell needs the early detour).
+#: "far_quadrant" -- "quadrant" with the 25 m horizon of "far": round a shell the detour begins ~5 m earlier,
+#: so a student that under-reacts at the onset still has the time to reach a corner.
 VISIBLE = PlannerParams(horizon_m=20.0, max_spheres=128, visible_only=True)
 TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
@@ -495,6 +536,9 @@ TEACHERS = {
     "consistent": DEFAULT.replace(clearance_step_m=0.5, follow_per_m=0.01),
     "quadrant": DEFAULT.replace(corner_tolerance_m=1.0),
     "near": DEFAULT.replace(horizon_m=12.0),
+    "far_quadrant": DEFAULT.replace(horizon_m=25.0, corner_tolerance_m=1.0),
+    "peak": DEFAULT.replace(label_point="peak", peak_slope=0.8),
+    "peak_quadrant": DEFAULT.replace(label_point="peak", peak_slope=0.8, corner_tolerance_m=1.0),
 }
 TEACHER = TEACHERS["local"]
 

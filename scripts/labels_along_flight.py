@@ -5,7 +5,7 @@ actually reaches (issue 11).
 
 One episode (``--seed``) of ``--policy`` (default: the shipped student); every ``--every`` agent steps prints
 the position, the distance from the x axis, the policy's action and each teacher preset's label in that state;
-``--corners`` adds the quadrant teacher's set of acceptable plans (`quadjax.planner.planner_corner_actions`, the
+``--corners [PRESET]`` adds a quadrant teacher's set of acceptable plans (`quadjax.planner.planner_corner_actions`, the
 candidate labels of ``bc_candidates``).
 """
 
@@ -29,7 +29,8 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--every", type=int, default=10)
     p.add_argument("--steps", type=int, default=2000)
-    p.add_argument("--corners", action="store_true", help="also the quadrant teacher's corner set")
+    p.add_argument("--corners", nargs="?", const="quadrant", default=None, metavar="PRESET",
+                   help="also a quadrant teacher's corner set (default preset: quadrant)")
     args = p.parse_args()
     env = qenv.make(args.scenario)
     params = env.default_params
@@ -40,8 +41,8 @@ def main() -> None:
 
     labels = {name: teacher(TEACHERS[name].validate()) for name in args.teachers}
     if args.corners:
-        quadrant = TEACHERS["quadrant"].validate()
-        labels["corners"] = jax.jit(lambda s: planner_corner_actions(s, params, quadrant))
+        quadrant = TEACHERS[args.corners].validate()
+        labels[f"corners({args.corners})"] = jax.jit(lambda s: planner_corner_actions(s, params, quadrant))
     act = jax.jit(lambda o, k: policy(jax.tree.map(lambda x: x[None], o), k)[0])
     key = jax.random.PRNGKey(args.seed)
     obs, state = reset(key, params)

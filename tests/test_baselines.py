@@ -78,7 +78,7 @@ def test_widest_path_dp_equals_brute_force(shift, num_slices, num_cells, additiv
                     best, ends = value, {route[-1]}
                 elif value >= best - 1e-5:
                     ends.add(route[-1])
-        ix, iy, value = planner.widest_corridor(jnp.asarray(cost), (jnp.int32(start[0]), jnp.int32(start[1])),
+        ix, iy, value, _ = planner.widest_corridor(jnp.asarray(cost), (jnp.int32(start[0]), jnp.int32(start[1])),
                                                 jnp.int32(S - 1), no_pen, shift, additive)
         assert float(value) == pytest.approx(best, abs=1e-4), start
         assert (int(ix), int(iy)) in ends, start
