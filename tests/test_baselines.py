@@ -284,6 +284,61 @@ def test_escape_planner_equals_the_plain_plan_wherever_a_corridor_is_free():
     np.testing.assert_array_equal(np.asarray(off_escape)[free], np.asarray(off_plain)[free])
 
 
+@pytest.mark.parametrize("slope", [0.0, 0.8])
+def test_peak_label_is_the_traces_first_chebyshev_peak_where_the_detour_is_steep(slope):
+    """`trace_corridor` with ``peak``: the plain trace's cell at every slice (traced to that slice as the lookahead,
+    the function the brute-force test checks) gives the whole corridor; NumPy then finds, from the lookahead
+    slice on, the first slice after which the Chebyshev distance from the path stops growing, and takes it where
+    the corridor got there at >= ``slope`` cells per slice on average, else the lookahead cell."""
+    rng = np.random.default_rng(7)
+    S, G = 12, 9
+    half = (G - 1) // 2
+    pen = jnp.asarray(0.02 * np.hypot(*np.meshgrid(np.arange(G) - half, np.arange(G) - half, indexing="ij")),
+                      jnp.float32)
+    kinds = {"urgent": 0, "lazy": 0}
+    for trial in range(40):
+        cost = rng.normal(size=(S, G, G)).astype(np.float32)
+        if trial % 2:  # a wall from slice 6 on that leaves only the grid's edge: a steep detour
+            cost[6:, 1:, :] = -5.0
+        w = planner.widest_values(jnp.asarray(cost), 1)
+        start = (jnp.int32(half), jnp.int32(half))
+        steps = int(rng.integers(1, 4))
+        cells = [tuple(int(c) for c in planner.trace_corridor(w, start, jnp.int32(s), pen, 1)[:2])
+                 for s in range(S)]
+        cheb = [max(abs(a - half), abs(b - half)) for a, b in cells]
+        peak = steps
+        for s in range(steps + 1, S):
+            if cheb[s] > cheb[peak]:
+                peak = s
+            elif cheb[s] < cheb[peak]:
+                break
+        moved = max(abs(cells[peak][0] - half), abs(cells[peak][1] - half))
+        urgent = moved >= slope * peak
+        want = (cells[peak], peak) if urgent else (cells[steps], steps)
+        kinds["urgent" if urgent and peak != steps else "lazy"] += 1
+        ix, iy, value, at = planner.trace_corridor(w, start, jnp.int32(steps), pen, 1, True, slope)
+        assert ((int(ix), int(iy)), int(at)) == want, (trial, cells, steps)
+        assert float(value) == float(w[0, half, half])
+    assert kinds["urgent"] >= 5 and kinds["lazy"] >= 5, kinds  # both branches exercised
+
+
+def test_peak_teacher_asks_for_the_corner_at_the_dead_ends_onset():
+    """Session 13's student at the dead end's onset (x = 33.2 m, 0.9 m off the axis, 12 m before the rim): the
+    lookahead label is the 45-degree corridor's offset 5 m ahead, |a| ~ 0.5, which a student that under-reacts
+    halves; the peak teacher's label is the corner the corridor reaches at the rim (|a| ~ 0.8-1 in both axes),
+    on the same side."""
+    env = qenv.make("dead_end")
+    params = env.default_params
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    state = state.replace(quad=state.quad.at[0:3].set(jnp.array([33.2, -0.6, -0.6], jnp.float32)),
+                          u_path=jnp.float32(33.2))
+    plain = np.asarray(planner.planner_action(state, params, planner.DEFAULT))
+    peak = np.asarray(planner.planner_action(state, params, planner.TEACHERS["peak"]))
+    assert 0.3 <= np.abs(plain).max() <= 0.7, plain
+    assert np.abs(peak).min() >= 0.75, peak
+    np.testing.assert_array_equal(np.sign(peak), np.sign(plain))
+
+
 def test_planner_params_validation_names_the_field():
     with pytest.raises(ValueError, match="PlannerParams.cell_m"):
         planner.PlannerParams(cell_m=-1.0).validate()
@@ -297,6 +352,10 @@ def test_planner_params_validation_names_the_field():
         planner.PlannerParams(corner_tolerance_m=-1.0).validate()
     with pytest.raises(ValueError, match="PlannerParams.follow_per_m"):
         planner.PlannerParams(follow_per_m=2.0).validate()
+    with pytest.raises(ValueError, match="PlannerParams.label_point"):
+        planner.PlannerParams(label_point="end").validate()
+    with pytest.raises(ValueError, match="PlannerParams.peak_slope"):
+        planner.PlannerParams(peak_slope=1.5).validate()
 
 
 # ---------------------------------------------------------------------------------------------------------
