@@ -539,6 +539,7 @@ TEACHERS = {
     "far_quadrant": DEFAULT.replace(horizon_m=25.0, corner_tolerance_m=1.0),
     "peak": DEFAULT.replace(label_point="peak", peak_slope=0.8),
     "peak_quadrant": DEFAULT.replace(label_point="peak", peak_slope=0.8, corner_tolerance_m=1.0),
+    "peak_escape": DEFAULT.replace(label_point="peak", peak_slope=0.8, escape_shift_cells=2),
 }
 TEACHER = TEACHERS["local"]
 
