@@ -43,6 +43,10 @@ Receding-horizon plan, recomputed at every agent step (pure JAX; jit and vmap ov
    every quadrant whose corridor is acceptable (within the tolerance of the best), the chosen plan in the rows
    of the others: the labels of the multiple-choice distillation loss (``bc_candidates``), with which a student
    learns one of several equally good detours instead of their mean.
+8. **Label point** (``label_point``): the action reads the plan at the lookahead slice, or ("peak") at the
+   plan's first peak -- the slice from which its distance from the path stops growing -- where the plan gets
+   there at its steepest (``peak_slope`` cells per slice): round a closed obstacle the lookahead label ramps
+   up over the approach (0.4 ... 0.6 on the dead end), the peak label asks for the corner from the first step.
 """
 
 from __future__ import annotations
