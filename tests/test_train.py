@@ -374,7 +374,7 @@ def test_default_config_is_the_recipe_of_the_shipped_policy():
     same = {f: getattr(shipped, f) for f in ("checkpoint_every", "eval_every", "eval_episodes", "updates_per_chunk")}
     assert default.replace(**same) == shipped
     assert set(TEACHERS) == {"local", "full", "visible", "far", "escape", "deficit", "consistent", "quadrant",
-                             "near"}
+                             "near", "far_quadrant", "peak", "peak_quadrant", "peak_escape"}
     assert default.bc_teacher in TEACHERS
     assert TEACHERS["far"] == DEFAULT.replace(horizon_m=25.0)  # the evaluation planner, LiDAR-range horizon
     assert TEACHERS["escape"] == DEFAULT.replace(escape_shift_cells=2)
