@@ -129,3 +129,13 @@
     1: [results/issue11/s13/near1_sub_s12345.json, results/issue11/s13/near1_sub_s31337.json]
     2: [results/issue11/s13/near2_sub_s12345.json, results/issue11/s13/near2_sub_s31337.json]
     3: [results/issue11/s13/near3_sub_s12345.json, results/issue11/s13/near3_sub_s31337.json]
+"dagger_clutter_13m + the peak teacher (label = the plan's first peak where the detour is steep; s14 peak)":
+  config: configs/dagger_clutter_13m_peak.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s14/peak1_sub_s12345.json, results/issue11/s14/peak1_sub_s31337.json]
+"dagger_shells_corners_13m with the peak_quadrant teacher (s14 pkcorners)":
+  config: configs/dagger_shells_corners_peak_13m.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s14/pkcorners1_sub_s12345.json, results/issue11/s14/pkcorners1_sub_s31337.json]
