@@ -128,3 +128,33 @@ def apply_action(
     slope = cap_norm(slope, MAX_SLOPE)
     blend = jnp.maximum(u_look - u_follow, 0.5)
     return OffsetPath(u_anchor=u_follow, offset_anchor=anchor, offset_target=target, slope_anchor=slope, blend_m=blend)
+
+
+class OffsetAction:
+    """The thesis's action as a registered action kind (`quadjax.registry.ACTIONS` "offset"): what
+    `quadjax.env.QuadEnv` asks of every kind -- its dimension, the reference before the first action, the
+    reference after an action, and what the controller follows in each simulation step."""
+
+    dim = ACTION_DIM
+
+    @staticmethod
+    def init(position: jax.Array) -> OffsetPath:
+        del position
+        return zero_offset()
+
+    @staticmethod
+    def apply(ref: OffsetPath, path: qpath.Path, u_path: jax.Array, u_follow: jax.Array, position: jax.Array,
+              action: jax.Array, params) -> OffsetPath:
+        del position
+        return apply_action(path, ref, u_path, u_follow, action, params.lookahead_m, params.action_scale_m)
+
+    @staticmethod
+    def follow(ref: OffsetPath, path: qpath.Path, position: jax.Array, u_path: jax.Array, u_follow: jax.Array,
+               params):
+        """(u_follow, reference point, dA/du, feedforward, heading, speed scale (None: cruise))."""
+        del u_path
+        u_follow = qpath.closest_u_local(lambda s: evaluate_alternative(path, ref, s), position, u_follow, 0.0,
+                                         path.length)
+        pa, da1, ff, heading = controller_reference(path, ref, u_follow, params.max_offset_feedforward_mps2)
+        psi_des = jnp.where(params.heading_along_path, heading, qpath.azimuth(da1))
+        return u_follow, pa, da1, ff, psi_des, None

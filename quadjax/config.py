@@ -179,6 +179,10 @@ class TrainConfig:
             need(TEACHERS[self.bc_teacher].has_corner_set, "bc_candidates",
                  "needs a quadrant teacher (bc_teacher with corner_tolerance_m > 0, the bottleneck objective and "
                  f"no escape), e.g. 'quadrant'; bc_teacher is {self.bc_teacher!r}")
+        action = self.env_overrides.get("action", "offset")
+        need(action == "offset" or (self.bc_coef == 0.0 and self.bc_coef_final == 0.0), "bc_coef",
+             f"must be 0 (with bc_coef_final) with env_overrides.action = {action!r}: the planner's labels are "
+             "waypoint offsets (the 'offset' action)")
         need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")
         need(self.lr_schedule in LR_SCHEDULES, "lr_schedule", f"must be one of {LR_SCHEDULES}")
         need(0.0 < self.adam_eps <= 1.0, "adam_eps", "must be in (0, 1]")

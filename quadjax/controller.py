@@ -45,8 +45,12 @@ def desired_acceleration(
     memory: ControllerState,
     gains: ControllerGains,
     dt,
+    speed_scale: jax.Array | None = None,
 ) -> tuple[jax.Array, ControllerState]:
-    """a_des = a_pos + a_vel + d2P/du2 (eq 3.3-3.10) and the updated controller memory."""
+    """a_des = a_pos + a_vel + d2P/du2 (eq 3.3-3.10) and the updated controller memory.
+
+    ``speed_scale`` (not in the thesis; None: 1) multiplies the cruise speed of eq 3.7: the spherical action
+    (`quadjax.spherical`) slows down to its waypoint and holds it."""
     pos = state[0:3]
     e_p = path_point - pos  # eq 3.3
     gate = (jnp.abs(memory.prev_a_des) < gains.anti_windup_mps2).astype(e_p.dtype)
@@ -56,7 +60,8 @@ def desired_acceleration(
     a_pos = cap_norm(a_pos + jnp.asarray(gains.kd_pos) * e_p_dot, gains.a_pos_max)  # eq 3.6
     tangent = path_d1 / jnp.maximum(jnp.linalg.norm(path_d1), 1e-9)
     vel_world = rotation_matrix(state[3:6]) @ state[6:9]
-    e_v = gains.speed_des_mps * tangent - vel_world  # eq 3.7-3.8
+    speed = gains.speed_des_mps if speed_scale is None else gains.speed_des_mps * speed_scale
+    e_v = speed * tangent - vel_world  # eq 3.7-3.8
     a_vel = cap_norm(jnp.asarray(gains.kv) * e_v, gains.a_vel_max)  # eq 3.9
     a_des = a_pos + a_vel + path_d2  # eq 3.10
     return a_des, ControllerState(integral=integral, prev_error=e_p, prev_a_des=a_des)
@@ -108,14 +113,15 @@ def control(
     gains: ControllerGains,
     quad: QuadParams,
     psi_des: jax.Array | None = None,
+    speed_scale: jax.Array | None = None,
 ) -> tuple[jax.Array, ControllerState]:
     """One controller step: rotor thrusts (4,) and the updated memory.
 
     ``path_point``, ``path_d1``, ``path_d2`` are the closest point on the followed path and the path's first
     and second derivative with respect to arc length there. psi_des defaults to the followed path's azimuth
-    (eq 3.13).
+    (eq 3.13); ``speed_scale`` scales the cruise speed (`desired_acceleration`).
     """
-    a_des, memory = desired_acceleration(state, path_point, path_d1, path_d2, memory, gains, quad.dt_s)
+    a_des, memory = desired_acceleration(state, path_point, path_d1, path_d2, memory, gains, quad.dt_s, speed_scale)
     if psi_des is None:
         psi_des = jnp.arctan2(path_d1[1], path_d1[0])
     return thrust_from_acceleration(state, a_des, psi_des, gains, quad), memory

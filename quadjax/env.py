@@ -31,10 +31,10 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from quadjax import action as qaction
 from quadjax import lidar as qlidar
 from quadjax import path as qpath
 from quadjax import perturb as qperturb
+from quadjax import registry as qregistry
 from quadjax import reward as qreward
 from quadjax import scenarios as qscen
 from quadjax import spaces as qspaces
@@ -48,6 +48,8 @@ MAX_LIDAR_HISTORY = 16  # EnvParams.lidar_history: at most this many stacked sca
 #: travel with it to every evaluation world (`observation_options`). ``critic_spheres`` is not among them: only
 #: the value network reads those, and a policy runs without them (`quadjax.networks.ActorCritic`).
 OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride", "lidar_memory", "lidar_memory_stride")
+#: `EnvParams` fields that define what the policy's action means: they travel with it too.
+ACTION_OPTIONS = ("action", "waypoint_radius_m", "slow_radius_m")
 MAX_LIDAR_MEMORY = 64  # EnvParams.lidar_memory: at most this many registered scans
 MEMORY_RETURNS = 64  # lidar_memory: of each scan's 225 returns, the nearest this many are kept
 MAX_CRITIC_SPHERES = 64  # EnvParams.critic_spheres: at most this many
@@ -116,6 +118,12 @@ class EnvParams:
     critic_spheres: int = struct.field(pytree_node=False, default=0)
     # Domain randomisation (`quadjax.perturb`): None compiles none of it (the thesis's perfect world).
     perturb: qperturb.Perturbations | None = None
+    # The action kind (`quadjax.registry.ACTIONS`): "offset", the thesis's waypoint offset 5 m ahead
+    # (`quadjax.action`), or "spherical", the 3-D waypoint around the quadcopter of its further work
+    # (`quadjax.spherical`, up to waypoint_radius_m away, slowing down over the last slow_radius_m).
+    action: str = struct.field(pytree_node=False, default="offset")
+    waypoint_radius_m: float = 5.0
+    slow_radius_m: float = 2.0
 
     def validate(self) -> EnvParams:
         o = "EnvParams"
@@ -144,6 +152,10 @@ class EnvParams:
             raise ValueError(f"EnvParams.lidar_memory = {self.lidar_memory} with lidar_history = "
                              f"{self.lidar_history}: use one of them (lidar_memory 0 or lidar_history 1)")
         check_range(o, "critic_spheres", self.critic_spheres, 0, MAX_CRITIC_SPHERES)
+        if self.action not in qregistry.ACTIONS:
+            raise ValueError(f"EnvParams.action = {self.action!r}: allowed {', '.join(qregistry.ACTIONS)}")
+        check_range(o, "waypoint_radius_m", self.waypoint_radius_m, 0.0, 100.0, low_inclusive=False)
+        check_range(o, "slow_radius_m", self.slow_radius_m, 0.0, 100.0, low_inclusive=False)
         w = np.asarray(self.scenario_weights)
         if w.ndim != 1 or w.size < 1 or np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
             raise ValueError(f"EnvParams.scenario_weights = {w.tolist()} must be finite, >= 0, not all zero")
@@ -160,7 +172,7 @@ class EnvState:
     world: qscen.World
     quad: jax.Array  # (12,) [x, y, z, phi, theta, psi, u, v, w, p, q, r]
     memory: ControllerState
-    offset: qaction.OffsetPath
+    offset: Any  # the action kind's reference: `quadjax.action.OffsetPath` or `quadjax.spherical.Segment`
     u_path: jax.Array  # closest point on the original path [m]
     u_follow: jax.Array  # closest point on the alternative path (original-path arc length) [m]
     lidar: jax.Array  # (NUM_ELEVATION, NUM_AZIMUTH) closeness of the latest scan
@@ -205,6 +217,11 @@ def _nearest_returns(quad: jax.Array, scan: jax.Array, params: EnvParams) -> tup
     return pts[idx], ok[idx]
 
 
+def action_kind(params: EnvParams):
+    """The registered action kind of ``params.action`` (`quadjax.registry.ACTIONS`)."""
+    return qregistry.resolve(qregistry.ACTIONS, params.action, "EnvParams.action")
+
+
 def _where_tree(cond: jax.Array, a, b):
     return jax.tree.map(lambda x, y: jnp.where(cond, x, y), a, b)
 
@@ -233,8 +250,8 @@ class QuadEnv:
 
     @property
     def action_space(self) -> qspaces.Box:
-        """The declared action space (`quadjax.spaces.ACTION_SPACE`)."""
-        return qspaces.ACTION_SPACE
+        """The declared action space of the default params' action kind (`quadjax.spaces.action_space`)."""
+        return qspaces.action_space(self._default_params.action)
 
     @property
     def action_shape(self) -> tuple[int, ...]:
@@ -326,7 +343,7 @@ class QuadEnv:
             world=world,
             quad=quad,
             memory=init_controller(p_closest - pos),
-            offset=qaction.zero_offset(),
+            offset=action_kind(params).init(pos),
             u_path=u0,
             u_follow=u0,
             lidar=scan,
@@ -352,14 +369,10 @@ class QuadEnv:
         path = world.path
         end_point = path.waypoints[path.num_waypoints - 1]
         action = jnp.where(jnp.isfinite(action), action, 0.0)
-        offset = qaction.apply_action(
-            path, state.offset, state.u_path, state.u_follow, action, params.lookahead_m, params.action_scale_m
-        )
+        kind = action_kind(params)
+        offset = kind.apply(state.offset, path, state.u_path, state.u_follow, state.quad[0:3], action, params)
         r_ca = qreward.collision_avoidance(state.lidar, params.reward)
         time_limit = jnp.round(world.time_limit_scale * params.max_sim_steps).astype(jnp.int32)
-
-        def alt(s):
-            return qaction.evaluate_alternative(path, offset, s)
 
         true_quad = params.quad if perturbed is None else perturbed.quad  # the controller keeps params.quad
         dt = params.quad.dt_s
@@ -373,12 +386,9 @@ class QuadEnv:
                 gust = jnp.where(alive, gusted, gust)
                 centers = qperturb.centers_at(perturbed, (sim_step + 1).astype(jnp.float32) * dt,
                                               pert.sphere_sway_period_s)
-            u_follow = jnp.where(alive, qpath.closest_u_local(alt, quad[0:3], u_follow, 0.0, path.length), u_follow)
-            pa, da1, ff, heading = qaction.controller_reference(
-                path, offset, u_follow, params.max_offset_feedforward_mps2
-            )
-            psi_des = jnp.where(params.heading_along_path, heading, qpath.azimuth(da1))
-            thrust, memory_new = control(quad, pa, da1, ff, memory, params.gains, params.quad, psi_des)
+            u_next, pa, da1, ff, psi_des, speed = kind.follow(offset, path, quad[0:3], u_path, u_follow, params)
+            u_follow = jnp.where(alive, u_next, u_follow)
+            thrust, memory_new = control(quad, pa, da1, ff, memory, params.gains, params.quad, psi_des, speed)
             quad_new, diverged = safe_step(quad, thrust, true_quad, dt, wind)
             pos = quad_new[0:3]
             u_path_new = qpath.closest_u(path, pos, u_path)
@@ -392,6 +402,7 @@ class QuadEnv:
             )
             crashed = collided | diverged
             r = qreward.step_reward(dist, r_ca, crashed, params.reward)
+            r = r + qreward.progress_reward(u_path_new - u_path, params.reward)
             quad = jnp.where(alive, quad_new, quad)
             memory = _where_tree(alive, memory_new, memory)
             u_path = jnp.where(alive, u_path_new, u_path)
@@ -627,9 +638,10 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
 
 
 def observation_options(env_overrides: Mapping[str, Any]) -> dict[str, Any]:
-    """The `OBSERVATION_OPTIONS` among a training config's ``env_overrides``: what an evaluation env needs so
-    that a policy trained with them observes what it was trained on (e.g. its LiDAR history)."""
-    return {k: env_overrides[k] for k in OBSERVATION_OPTIONS if k in env_overrides}
+    """The `OBSERVATION_OPTIONS` and `ACTION_OPTIONS` among a training config's ``env_overrides``: what an
+    evaluation env needs so that a policy trained with them observes what it was trained on (e.g. its LiDAR
+    history) and its actions mean what they meant in training (e.g. the spherical waypoint)."""
+    return {k: env_overrides[k] for k in (*OBSERVATION_OPTIONS, *ACTION_OPTIONS) if k in env_overrides}
 
 
 def make(scenario: ScenarioArg = "train", **overrides: Any) -> QuadEnv:

@@ -68,6 +68,9 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         if config.env_overrides.get(option, off) != off:
             raise ExportError(f"{source}: a policy with a LiDAR {what} ({option} = {config.env_overrides[option]}) "
                               "cannot be exported (only the thesis's one scan)")
+    if config.env_overrides.get("action", "offset") != "offset":
+        raise ExportError(f"{source}: a policy with the {config.env_overrides['action']!r} action cannot be "
+                          "exported (only the thesis's waypoint offset)")
     if config.activation not in EXPORT_ACTIVATIONS:
         raise ExportError(f"{source}: activation {config.activation!r} cannot be exported "
                           f"(one of {EXPORT_ACTIVATIONS})")

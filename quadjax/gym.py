@@ -65,9 +65,10 @@ def observation_space(env: qenv.QuadEnv | None = None) -> spaces.Dict:
     return spaces.Dict({k: _box(b) for k, b in space.items()})
 
 
-def action_space() -> spaces.Box:
-    """The env's declared action space: (c_n, c_b) / 10 m in [-1, 1]^2 (eq 3.26-3.27, ERRATA)."""
-    return _box(qspaces.ACTION_SPACE)
+def action_space(env: qenv.QuadEnv | None = None) -> spaces.Box:
+    """The env's declared action space (default: the thesis's, (c_n, c_b) / 10 m in [-1, 1]^2, eq 3.26-3.27,
+    ERRATA; with ``action: spherical`` the 3-D waypoint of `quadjax.spherical`)."""
+    return _box(qspaces.ACTION_SPACE if env is None else env.action_space)
 
 
 def _build(scenario: qenv.ScenarioArg, env: qenv.QuadEnv | None, params: qenv.EnvParams | None, overrides):
@@ -107,7 +108,7 @@ class QuadjaxEnv(gymnasium.Env):
     ):
         self.quad_env, self.params = _build(scenario, env, params, overrides)
         self.observation_space = observation_space(self.quad_env)
-        self.action_space = action_space()
+        self.action_space = action_space(self.quad_env)
         self._reset_fn = jax.jit(self.quad_env.reset_env)
         self._step_fn = jax.jit(self.quad_env.step_env)
         self._step_key = jax.random.key(0)  # the dynamics are deterministic; step_env ignores its key
@@ -157,7 +158,7 @@ class QuadjaxVectorEnv(VectorEnv):
         self.quad_env, self.params = _build(scenario, env, params, overrides)
         self.num_envs = num_envs
         self.single_observation_space = observation_space(self.quad_env)
-        self.single_action_space = action_space()
+        self.single_action_space = action_space(self.quad_env)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         quad_env = self.quad_env
@@ -194,7 +195,7 @@ class QuadjaxVectorEnv(VectorEnv):
     def step(self, actions):
         if self.states is None:
             raise RuntimeError("QuadjaxVectorEnv.step called before reset()")
-        actions = jnp.asarray(np.asarray(actions, np.float32).reshape(self.num_envs, *qspaces.ACTION_SPACE.shape))
+        actions = jnp.asarray(np.asarray(actions, np.float32).reshape(self.num_envs, *self.single_action_space.shape))
         self._key, (obs, self.states, reward, terminated, truncated, info) = self._step_fn(
             self._key, self.states, actions, self.params
         )

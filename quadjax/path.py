@@ -240,3 +240,15 @@ def random_waypoints(
     nu = jax.random.uniform(k2, (num_waypoints - 1,), minval=-max_elevation_rad, maxval=max_elevation_rad)
     steps = segment_m * jnp.stack([jnp.cos(chi) * jnp.cos(nu), jnp.sin(chi) * jnp.cos(nu), jnp.sin(nu)], -1)
     return jnp.concatenate([jnp.zeros((1, 3)), jnp.cumsum(steps, axis=0)], axis=0)
+
+
+def lateral_frame(tangent: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """World-anchored lateral axes (h, v) of the plane normal to ``tangent``: h = unit(z x t), v = t x h.
+
+    Falls back to h = world y when the tangent is vertical (random paths climb at most 45 degrees)."""
+    z = jnp.array([0.0, 0.0, 1.0], tangent.dtype)
+    h = jnp.cross(z, tangent)
+    norm = jnp.linalg.norm(h)
+    h = jnp.where(norm > 1e-6, h / jnp.maximum(norm, 1e-9), jnp.array([0.0, 1.0, 0.0], tangent.dtype))
+    v = jnp.cross(tangent, h)
+    return h, v / jnp.maximum(jnp.linalg.norm(v), 1e-9)

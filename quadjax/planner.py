@@ -151,18 +151,6 @@ class PlannerParams:
         return self
 
 
-def lateral_frame(tangent: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """World-anchored lateral axes (h, v) of the plane normal to ``tangent``: h = unit(z x t), v = t x h.
-
-    Falls back to h = world y when the tangent is vertical (random paths climb at most 45 degrees)."""
-    z = jnp.array([0.0, 0.0, 1.0], tangent.dtype)
-    h = jnp.cross(z, tangent)
-    norm = jnp.linalg.norm(h)
-    h = jnp.where(norm > 1e-6, h / jnp.maximum(norm, 1e-9), jnp.array([0.0, 1.0, 0.0], tangent.dtype))
-    v = jnp.cross(tangent, h)
-    return h, v / jnp.maximum(jnp.linalg.norm(v), 1e-9)
-
-
 def clearance_grid(
     points: jax.Array,
     h: jax.Array,
@@ -331,7 +319,7 @@ def _problem(
     grid = (jnp.arange(num_g, dtype=jnp.float32) - half) * planner.cell_m
     u = jnp.minimum(u_closest + planner.slice_m * jnp.arange(num_s, dtype=jnp.float32), path.length)
     pts, tans, nrm, bin_ = jax.vmap(lambda s: qpath.frame(path, s))(u)
-    h, v = jax.vmap(lateral_frame)(tans)
+    h, v = jax.vmap(qpath.lateral_frame)(tans)
     centers, radii, mask = nearest_spheres(position, centers, radii, mask, planner.max_spheres)
     clear = clearance_grid(pts, h, v, tans, centers, radii, mask, grid, safety_radius_m)
     clear = jnp.minimum(clear, planner.clearance_cap_m)

@@ -41,7 +41,7 @@ from quadjax.config import TrainConfig
 from quadjax.losses import compute_gae, distillation_sums, distillation_weight, ppo_loss_terms
 from quadjax.networks import ActorCritic, example_obs
 from quadjax.normalization import ObsNorm, normalize_obs, obs_norm_init, obs_norm_update
-from quadjax.spaces import ACTION_SPACE
+from quadjax.spaces import ACTION_SPACE, action_space
 
 Obs = dict[str, jax.Array]
 Metrics = dict[str, jax.Array]
@@ -54,8 +54,11 @@ EPISODE_MEAN_KEYS = ("episode_return", "episode_length", "ape_m", "progression")
 # ---------------------------------------------------------------------------------------------------------
 # network and policy
 # ---------------------------------------------------------------------------------------------------------
-def make_network(config: TrainConfig, action_dim: int = ACTION_SPACE.shape[0]) -> ActorCritic:
-    """The actor-critic of thesis 3.3.3 with the widths/layers of ``config``."""
+def make_network(config: TrainConfig, action_dim: int | None = None) -> ActorCritic:
+    """The actor-critic of thesis 3.3.3 with the widths/layers of ``config`` (``action_dim`` default: that of
+    the config's action kind, ``env_overrides.action``, `quadjax.spaces.action_space`)."""
+    if action_dim is None:
+        action_dim = action_space(config.env_overrides.get("action", "offset")).shape[0]
     return ActorCritic(
         conv_features=config.conv_features,
         kernel_size=config.conv_kernel,

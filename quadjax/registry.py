@@ -23,6 +23,14 @@ ENCODERS: dict[str, str] = {
 }
 
 
+#: Action kinds (`quadjax.env.QuadEnv`, ``EnvParams.action``): name -> "module:class" with ``dim``, ``init``,
+#: ``apply`` and ``follow`` (the interface of `quadjax.action.OffsetAction`).
+ACTIONS: dict[str, str] = {
+    "offset": "quadjax.action:OffsetAction",  # the waypoint's sideways offset 5 m ahead (thesis 3.3.1)
+    "spherical": "quadjax.spherical:SphericalAction",  # a 3-D waypoint around the quadcopter (thesis 5.2)
+}
+
+
 def resolve(table: dict[str, str], name: str, what: str = "encoder") -> Any:
     """The object registered as ``name`` in ``table`` (ValueError naming the known names if absent)."""
     if name not in table:

@@ -1,7 +1,8 @@
 """Reward function (thesis 3.3.4, eq 3.31-3.36; constants of ERRATA "Reward", which fixes Table 3.6).
 
 Per simulation step r = lambda r_pf + (1 - lambda) r_ca + r_collision (eq 3.31); the agent receives the sum
-over its 10 simulation steps divided by 10 (ERRATA; eq 3.32 up to that scale).
+over its 10 simulation steps divided by 10 (ERRATA; eq 3.32 up to that scale). Not in the thesis: a progress
+term r_p (`progress_reward`, off by default) for the spherical action of its further work (5.2).
 """
 
 from __future__ import annotations
@@ -31,6 +32,10 @@ class RewardParams:
     gamma_h_deg: float = 360.0
     r_collision: float = -1000.0
     r_min: float = -20000.0
+    # Progress along the path (not in the thesis; 0: off): r_p = progress_per_m * (u_{t+1} - u_t) per
+    # simulation step, the term thesis 5.2 says a waypoint that can hover or turn back needs
+    # (`quadjax.spherical`); negative when the quadcopter backs up.
+    progress_per_m: float = 0.0
 
     @classmethod
     def create(cls, **overrides: Any) -> RewardParams:
@@ -48,6 +53,7 @@ class RewardParams:
         check_range(o, "gamma_h_deg", self.gamma_h_deg, 0.0, 720.0, low_inclusive=False)
         check_range(o, "r_collision", self.r_collision, None, 0.0)
         check_range(o, "r_min", self.r_min, None, 0.0)
+        check_range(o, "progress_per_m", self.progress_per_m, 0.0, 1000.0)
         return self
 
 
@@ -86,3 +92,9 @@ def step_reward(
     return lam * path_following(distance_m, params) + (1.0 - lam) * r_ca + jnp.where(
         collided, params.r_collision, 0.0
     )
+
+
+def progress_reward(du_m: jax.Array, params: RewardParams) -> jax.Array:
+    """r_p = progress_per_m * du: the arc length gained on the original path in one simulation step (0 with
+    the thesis's constants)."""
+    return params.progress_per_m * du_m

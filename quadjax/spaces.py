@@ -12,7 +12,8 @@ evaluation, the benchmarks -- reads it from here (or from `quadjax.env.QuadEnv.o
   returns of earlier scans registered into the current body frame (`quadjax.lidar.project_points`);
 * ``"critic_spheres"`` (only with ``EnvParams.critic_spheres`` = N > 0, not in the thesis): the N spheres
   nearest the quadcopter, (N, CRITIC_SPHERE_FEATURES), read by the value network only (a privileged critic);
-* action: (c_n, c_b) / action scale in [-1, 1]^ACTION_DIM (eq 3.26-3.27, `quadjax.action`).
+* action: (c_n, c_b) / action scale in [-1, 1]^ACTION_DIM (eq 3.26-3.27, `quadjax.action`), or with
+  ``EnvParams.action = "spherical"`` (azimuth, elevation, radius) in [-1, 1]^3 (`quadjax.spherical`).
 """
 
 from __future__ import annotations
@@ -76,7 +77,14 @@ def observation_space(lidar_history: int = 1, critic_spheres: int = 0, lidar_mem
 
 #: Observation space of the thesis's `quadjax.env.QuadEnv`: one `Box` per observation key.
 OBSERVATION_SPACE: dict[str, Box] = observation_space(1)
-#: Action space of `quadjax.env.QuadEnv` (the waypoint's lateral offset over the action scale).
+def action_space(kind: str = "offset") -> Box:
+    """Action space of an action kind of `quadjax.registry.ACTIONS` ([-1, 1] in each of its dimensions)."""
+    from quadjax import registry  # the kinds' modules load only when named
+
+    return Box((registry.resolve(registry.ACTIONS, kind, "action").dim,), -1.0, 1.0)
+
+
+#: Action space of the thesis's `quadjax.env.QuadEnv` (the waypoint's lateral offset over the action scale).
 ACTION_SPACE = Box((ACTION_DIM,), -1.0, 1.0)
 
 

@@ -4,7 +4,7 @@
 
 Each teacher preset (`quadjax.planner.TEACHERS`) flies ``--episodes`` worlds of ``--scenario`` itself. For every
 episode the quadcopter's largest displacement from the path is taken in the path's world-anchored lateral frame
-(h = left, v = up, `quadjax.planner.lateral_frame`) and binned by quadrant (left/right x up/down). A teacher
+(h = left, v = up, `quadjax.path.lateral_frame`) and binned by quadrant (left/right x up/down). A teacher
 whose quadrant is spread evenly over worlds that look alike to the LiDAR gives a student regressing on its
 labels four contradictory targets, whose mean is the path itself: the student commands a fraction of the
 detour. Prints the success rate, the quadrant counts and their entropy (bits; 2 = uniform over the four).
@@ -22,7 +22,8 @@ import numpy as np
 import quadjax.env as qenv
 from quadjax import path as qpath
 from quadjax.evaluation import freeze_finished
-from quadjax.planner import TEACHERS, lateral_frame, plan_actions
+from quadjax.path import lateral_frame
+from quadjax.planner import TEACHERS, plan_actions
 
 
 def main() -> None:

@@ -41,7 +41,7 @@ def test_clearance_grid_matches_brute_force_distances():
     centers, radii = rng.normal(size=(K, 3)) * 5, rng.uniform(0.5, 2.0, K)
     mask = np.array([True, True, False, True, True])
     grid = (np.arange(G) - G // 2) * 0.7
-    h, v = jax.vmap(planner.lateral_frame)(jnp.asarray(tans, jnp.float32))
+    h, v = jax.vmap(qpath.lateral_frame)(jnp.asarray(tans, jnp.float32))
     h, v = np.asarray(h), np.asarray(v)
     np.testing.assert_allclose(np.einsum("sd,sd->s", h, tans), 0, atol=1e-6)
     np.testing.assert_allclose(np.einsum("sd,sd->s", v, tans), 0, atol=1e-6)
@@ -121,7 +121,7 @@ def test_planner_breaks_symmetry_to_the_same_side():
     _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
     state = state.replace(quad=state.quad.at[0].set(6.0), u_path=jnp.float32(6.0))
     world = state.world
-    h, v = planner.lateral_frame(qpath.frame(world.path, jnp.float32(11.0))[1])
+    h, v = qpath.lateral_frame(qpath.frame(world.path, jnp.float32(11.0))[1])
     offset, _ = planner.plan_offset(world.path, world.centers, world.radii, world.mask, state.quad[0:3],
                                     state.u_path, 5.0, 10.0, 1.0, planner.DEFAULT)
     assert float(offset @ h) > 1.0 and float(offset @ v) > 1.0, offset
@@ -141,7 +141,7 @@ def test_consistent_teacher_ties_corners_within_half_a_metre_and_follows_the_qua
     env = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [centre], [10.5]))
     _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
     world = state.world
-    h, v = planner.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
+    h, v = qpath.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
     np.testing.assert_allclose(np.asarray(h), [0.0, 1.0, 0.0], atol=1e-5)
 
     def side(params, y, z):
@@ -177,7 +177,7 @@ def test_quadrant_teacher_takes_the_displaced_or_left_up_quadrant_among_those_wi
     env = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [[16.0, centre_h, 0.0]], [10.5]))
     _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
     world = state.world
-    h, v = planner.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
+    h, v = qpath.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
 
     def side(params, y, z):
         pos = jnp.array([0.0, y, z], jnp.float32)
@@ -204,7 +204,7 @@ def test_corner_set_holds_one_plan_per_acceptable_quadrant_and_the_teachers_choi
     env = qenv.make(qscen.fixed_spec([[0, 0, 0], [20, 0, 0], [40, 0, 0]], [[16.0, centre_h, 0.0]], [10.5]))
     _, state = env.reset(jax.random.PRNGKey(0), env.default_params)
     world = state.world
-    h, v = planner.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
+    h, v = qpath.lateral_frame(qpath.frame(world.path, jnp.float32(5.0))[1])
     quadrant = planner.TEACHERS["quadrant"]
     pos = jnp.zeros(3, jnp.float32)
     args = (world.path, world.centers, world.radii, world.mask, pos, jnp.float32(0.0), 5.0, 10.0, 1.0, quadrant)

@@ -1,0 +1,103 @@
+"""The spherical waypoint action of the thesis's further work (5.2): a 3-D waypoint around the quadcopter.
+
+The thesis's action (`quadjax.action`) only moves the next waypoint sideways on the plane 5 m ahead, so the
+quadcopter always flies on along the path at the controller's speed. Section 5.2 proposes instead a waypoint
+given by two angles and a radius around the quadcopter, "so it can slow down, hover and turn back", with a
+reward for progress along the path (the path-following reward alone would pay for hovering on the path).
+
+Action a in [-1, 1]^3 (`SPHERICAL_DIM`): azimuth alpha = pi a_0 about the path tangent (0: ahead along the
+path, +-pi: back), elevation beta = (pi / 2) a_1 (up +v), radius r = ``waypoint_radius_m`` (a_2 + 1) / 2, all
+in the path's world-anchored lateral frame at the quadcopter's closest point (t, h = unit(z x t), v = t x h:
+the frame `quadjax.planner` plans in; the Frenet n/b frame can spin by hundreds of degrees per metre):
+
+    w = p + r (cos beta cos alpha t + cos beta sin alpha h + sin beta v).
+
+The controller follows the straight segment from the quadcopter's position when the action is taken to w
+(`Segment`): the reference is the segment's point closest to the quadcopter, its tangent the segment's
+direction, no curvature feedforward, and the speed command the controller's cruise speed scaled down linearly
+over the last ``slow_radius_m`` before w, to 0 at w, so that a waypoint reached is held (hover) and r = 0 is a
+hover command. The heading stays the original path's azimuth, as with the offset action
+(``EnvParams.heading_along_path``), so the LiDAR image keeps its meaning while the quadcopter backs up.
+
+The reward term it needs is ``RewardParams.progress_per_m`` (`quadjax.reward.progress_reward`).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from quadjax import path as qpath
+
+SPHERICAL_DIM = 3  # (azimuth, elevation, radius), each in [-1, 1]
+
+
+@struct.dataclass
+class Segment:
+    """The straight reference of the spherical action: from ``start`` (where the action was taken) to ``end`` (w)."""
+
+    start: jax.Array  # (3,) [m], world frame
+    end: jax.Array  # (3,) [m]
+
+
+def hold(position: jax.Array) -> Segment:
+    """A zero-length segment at ``position``: hover there (the state before the first action)."""
+    return Segment(start=position, end=position)
+
+
+def waypoint(path: qpath.Path, u_closest: jax.Array, position: jax.Array, action: jax.Array,
+             radius_m) -> jax.Array:
+    """w (3,) for action a (module docstring), around ``position`` in the frame at the closest point."""
+    a = jnp.clip(action, -1.0, 1.0)
+    _, d1, _ = qpath.evaluate(path, u_closest)
+    t = d1 / jnp.maximum(jnp.linalg.norm(d1), 1e-9)
+    h, v = qpath.lateral_frame(t)
+    az, el = jnp.pi * a[0], 0.5 * jnp.pi * a[1]
+    r = radius_m * 0.5 * (a[2] + 1.0)
+    direction = jnp.cos(el) * jnp.cos(az) * t + jnp.cos(el) * jnp.sin(az) * h + jnp.sin(el) * v
+    return position + r * direction
+
+
+def apply_action(path: qpath.Path, u_closest: jax.Array, position: jax.Array, action: jax.Array,
+                 radius_m) -> Segment:
+    """The new reference after action a: the segment from the quadcopter to its waypoint."""
+    return Segment(start=position, end=waypoint(path, u_closest, position, action, radius_m))
+
+
+def reference(segment: Segment, position: jax.Array, slow_radius_m) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """What the controller follows: (the segment's point closest to ``position``, the unit direction (zero
+    for a zero-length segment: hold), the speed scale in [0, 1]: min(1, distance left / slow_radius_m))."""
+    d = segment.end - segment.start
+    length = jnp.linalg.norm(d)
+    e = jnp.where(length > 1e-6, d / jnp.maximum(length, 1e-12), 0.0)
+    s = jnp.clip((position - segment.start) @ e, 0.0, length)
+    point = segment.start + s * e
+    scale = jnp.clip((length - s) / jnp.maximum(slow_radius_m, 1e-6), 0.0, 1.0)
+    return point, e, scale
+
+
+class SphericalAction:
+    """The spherical waypoint as a registered action kind (`quadjax.registry.ACTIONS` "spherical"; the
+    interface of `quadjax.action.OffsetAction`). Reads ``EnvParams.waypoint_radius_m`` and ``slow_radius_m``."""
+
+    dim = SPHERICAL_DIM
+
+    @staticmethod
+    def init(position: jax.Array) -> Segment:
+        return hold(position)
+
+    @staticmethod
+    def apply(ref: Segment, path: qpath.Path, u_path: jax.Array, u_follow: jax.Array, position: jax.Array,
+              action: jax.Array, params) -> Segment:
+        del ref, u_follow
+        return apply_action(path, u_path, position, action, params.waypoint_radius_m)
+
+    @staticmethod
+    def follow(ref: Segment, path: qpath.Path, position: jax.Array, u_path: jax.Array, u_follow: jax.Array,
+               params):
+        """(u_follow (unused, passed on), reference point, direction, zero feedforward, the original path's
+        azimuth at the closest point, speed scale)."""
+        point, e, scale = reference(ref, position, params.slow_radius_m)
+        heading = qpath.azimuth(qpath.evaluate(path, u_path)[1])
+        return u_follow, point, e, jnp.zeros_like(e), heading, scale

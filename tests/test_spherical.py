@@ -1,0 +1,114 @@
+"""The spherical waypoint action (quadjax.spherical, thesis 5.2) and its progress reward, against a NumPy
+transcription of the waypoint and against physical invariants: a zero radius hovers, a waypoint behind turns the
+quadcopter back, and the progress term adds exactly progress_per_m x the arc length gained."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import quadjax.env as qenv
+from quadjax import path as qpath
+from quadjax import spherical
+from quadjax.config import ConfigError, from_dict
+from quadjax.ppo import make_network
+from quadjax.spaces import action_space
+
+OPTIONS = {"action": "spherical", "reward": {"progress_per_m": 1.0}}
+
+
+@pytest.fixture(scope="module")
+def sph():
+    env = qenv.make("beginner", **OPTIONS)
+    step = jax.jit(env.step_env)
+    return env, env.default_params, step
+
+
+def _fly(step, state, params, action, n):
+    for _ in range(n):
+        _, state, reward, term, _, _ = step(jax.random.PRNGKey(1), state, jnp.asarray(action, jnp.float32), params)
+        assert not bool(term)
+    return state, reward
+
+
+def test_waypoint_matches_a_numpy_transcription():
+    rng = np.random.default_rng(3)
+    wp = np.cumsum(rng.normal(size=(5, 3)) * [6.0, 6.0, 2.0] + [8.0, 0.0, 0.0], axis=0)
+    path = qpath.path_from_waypoints(jnp.asarray(wp, jnp.float32))
+    for _ in range(8):
+        u = float(rng.uniform(1.0, float(path.length) - 1.0))
+        pos = rng.normal(size=3).astype(np.float32) * 2.0
+        a = rng.uniform(-1.0, 1.0, size=3).astype(np.float32)
+        got = np.asarray(spherical.waypoint(path, jnp.float32(u), jnp.asarray(pos), jnp.asarray(a), 5.0))
+        d1 = np.asarray(qpath.evaluate(path, jnp.float32(u))[1], np.float64)
+        t = d1 / np.linalg.norm(d1)
+        h = np.cross([0.0, 0.0, 1.0], t)
+        h /= np.linalg.norm(h)
+        v = np.cross(t, h)
+        az, el, r = np.pi * a[0], np.pi / 2 * a[1], 5.0 * (a[2] + 1.0) / 2.0
+        want = pos + r * (np.cos(el) * np.cos(az) * t + np.cos(el) * np.sin(az) * h + np.sin(el) * v)
+        np.testing.assert_allclose(got, want, atol=1e-4)
+
+
+def test_reference_is_the_nearest_segment_point_and_slows_to_the_waypoint():
+    seg = spherical.Segment(start=jnp.zeros(3), end=jnp.array([4.0, 0.0, 0.0]))
+    point, e, scale = spherical.reference(seg, jnp.array([1.0, 2.0, 0.0]), 2.0)
+    np.testing.assert_allclose(np.asarray(point), [1.0, 0.0, 0.0])
+    np.testing.assert_allclose(np.asarray(e), [1.0, 0.0, 0.0])
+    assert float(scale) == 1.0
+    assert float(spherical.reference(seg, jnp.array([3.0, 0.0, 0.0]), 2.0)[2]) == pytest.approx(0.5)
+    point, e, scale = spherical.reference(seg, jnp.array([9.0, 0.0, 0.0]), 2.0)  # past the end: hold w
+    np.testing.assert_allclose(np.asarray(point), [4.0, 0.0, 0.0])
+    assert float(scale) == 0.0
+    point, e, scale = spherical.reference(spherical.hold(jnp.ones(3)), jnp.zeros(3), 2.0)
+    np.testing.assert_allclose(np.asarray(point), [1.0, 1.0, 1.0])
+    np.testing.assert_allclose(np.asarray(e), 0.0)
+
+
+def test_zero_radius_hovers_and_a_waypoint_behind_turns_back(sph):
+    env, params, step = sph
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    state, _ = _fly(step, state, params, [0.0, 0.0, 1.0], 30)  # 3 s ahead at full radius
+    u_fwd = float(state.u_path)
+    assert u_fwd > 2.0
+    state, _ = _fly(step, state, params, [0.0, 0.0, -1.0], 30)  # r = 0: brake and hold
+    held = np.asarray(state.quad[0:3])
+    state, _ = _fly(step, state, params, [0.0, 0.0, -1.0], 50)  # 5 s more of hovering
+    assert np.linalg.norm(np.asarray(state.quad[0:3]) - held) < 0.1
+    assert np.linalg.norm(np.asarray(state.quad[6:9])) < 0.05
+    u_hold = float(state.u_path)
+    state, _ = _fly(step, state, params, [1.0, 0.0, 1.0], 20)  # azimuth pi: back along the path
+    assert float(state.u_path) < u_hold - 1.0
+
+
+def test_progress_reward_adds_progress_per_m_times_the_arc_length_gained(sph):
+    env, params, step = sph
+    off = params.replace(reward=params.reward.replace(progress_per_m=0.0))
+    _, s0 = env.reset(jax.random.PRNGKey(2), params)
+    a = jnp.array([0.1, 0.0, 0.6], jnp.float32)
+    s0, _ = _fly(step, s0, params, a, 15)  # under way
+    _, s1, r_on, *_ = step(jax.random.PRNGKey(1), s0, a, params)
+    _, _, r_off, *_ = step(jax.random.PRNGKey(1), s0, a, off)
+    gained = float(s1.u_path - s0.u_path)  # the per-step terms telescope; the agent gets their sum / 10
+    assert gained > 0.05
+    assert float(r_on - r_off) == pytest.approx(gained / params.sim_substeps, abs=1e-5)
+
+
+def test_spherical_contract_network_and_config():
+    assert action_space("spherical").shape == (3,)
+    assert qenv.make("beginner", action="spherical").action_space.shape == (3,)
+    assert qenv.make("beginner").action_space.shape == (2,)  # the thesis's action unchanged
+    config = from_dict({"env_overrides": OPTIONS})
+    net = make_network(config)
+    obs = jax.tree.map(lambda b: b.zeros((4,)), qenv.make("beginner", **OPTIONS).observation_space)
+    mean, log_std, value = net.apply(net.init(jax.random.PRNGKey(0), obs), obs)
+    assert mean.shape == (4, 3) and value.shape == (4,)
+    assert qenv.observation_options(config.env_overrides) == {"action": "spherical"}  # travels to evaluation
+    with pytest.raises(ConfigError, match="bc_coef"):
+        from_dict({"env_overrides": OPTIONS, "bc_coef": 1.0})
+    with pytest.raises(ValueError, match="EnvParams.action"):
+        qenv.make("beginner", action="polar")
+    with pytest.raises(ValueError, match="RewardParams.progress_per_m"):
+        qenv.make("beginner", reward={"progress_per_m": -1.0})
