@@ -112,3 +112,56 @@ def test_spherical_contract_network_and_config():
         qenv.make("beginner", action="polar")
     with pytest.raises(ValueError, match="RewardParams.progress_per_m"):
         qenv.make("beginner", reward={"progress_per_m": -1.0})
+
+
+def test_a_spherical_run_directory_loads_and_flies_as_an_evaluation_policy(tmp_path, sph):
+    """What evaluate.py --policy RUN_DIR does with a spherical run: the policy file's config rebuilds a 3-output
+    actor, and the action options travel with it (`load_policy_fn`'s env options), so its env is spherical."""
+    from quadjax import checkpoint as ckpt
+    from quadjax.normalization import obs_norm_init
+    from quadjax.policy import load_policy_fn
+
+    env, params, step = sph
+    config = from_dict({"env_overrides": OPTIONS, "log_std_init": -1.0})
+    network = make_network(config)
+    obs, state = env.reset(jax.random.PRNGKey(5), params)
+    batch = jax.tree.map(lambda x: x[None], obs)
+    run = tmp_path / "spherical_run"
+    run.mkdir()
+    ckpt.save_policy(run / ckpt.POLICY_FILE, config, network.init(jax.random.PRNGKey(3), batch), obs_norm_init(),
+                     update=1, agent_steps=1)
+    _, policy = load_policy_fn(str(run))
+    assert policy.env_options == {"action": "spherical"}
+    for _ in range(5):
+        action = policy(jax.tree.map(lambda x: x[None], obs), jax.random.PRNGKey(0))[0]
+        assert action.shape == (3,)
+        obs, state, *_ = step(jax.random.PRNGKey(1), state, action, params)
+    assert np.all(np.isfinite(np.asarray(state.quad)))
+
+
+class Nudge(spherical.SphericalAction):
+    """README's third-party action: a waypoint 40 % of waypoint_radius_m away, up to 90 degrees left or right."""
+
+    dim = 1
+
+    @staticmethod
+    def apply(ref, path, u_path, u_follow, position, action, params):
+        steer = jnp.array([0.5 * action[0], 0.0, -0.2])
+        return spherical.apply_action(path, u_path, position, steer, params.waypoint_radius_m)
+
+
+def test_a_third_party_action_needs_one_module_and_one_registry_line(monkeypatch):
+    from quadjax import registry
+
+    monkeypatch.setitem(registry.ACTIONS, "nudge", "test_spherical:Nudge")
+    env = qenv.make("beginner", action="nudge")
+    params = env.default_params
+    assert env.action_space.shape == (1,)
+    assert make_network(from_dict({"env_overrides": {"action": "nudge"}})).action_dim == 1
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    start = np.asarray(state.quad[0:3])
+    step = jax.jit(env.step_env)
+    for _ in range(20):  # full left: 2 m to the left of the path, held
+        _, state, *_ = step(jax.random.PRNGKey(0), state, jnp.array([1.0]), params)
+    h, _ = qpath.lateral_frame(qpath.evaluate(state.world.path, state.u_path)[1])
+    assert float((np.asarray(state.quad[0:3]) - start) @ np.asarray(h)) > 0.5
