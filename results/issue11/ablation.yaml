@@ -139,3 +139,13 @@
   steps: 13 M
   seeds:
     1: [results/issue11/s14/pkcorners1_sub_s12345.json, results/issue11/s14/pkcorners1_sub_s31337.json]
+"dagger_clutter_13m + the peak_escape teacher (peak labels, escape corridors where blocked; s14 pkesc)":
+  config: configs/dagger_clutter_13m_peak_escape.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s14/pkesc1_sub_s12345.json, results/issue11/s14/pkesc1_sub_s31337.json]
+"dagger_shells_13m + the peak_escape teacher (s14 pkescshells)":
+  config: configs/dagger_shells_peak_escape_13m.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s14/pkescshells1_sub_s12345.json, results/issue11/s14/pkescshells1_sub_s31337.json]
