@@ -28,10 +28,10 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=6)
     p.add_argument("--out", default="docs/figures/dead_end_lateral.png")
     args = p.parse_args()
-    env = qenv.make("dead_end")
     fig, axes = plt.subplots(1, len(args.policies), figsize=(6 * len(args.policies), 4.5), squeeze=False)
     for ax, spec in zip(axes[0], args.policies, strict=True):
         _, policy = load_policy_fn(None if spec == "shipped" else spec)
+        env = qenv.make("dead_end", **getattr(policy, "env_options", {}))  # e.g. a spherical policy's action
         traj = rollout(env, policy, jax.random.PRNGKey(5), args.episodes, 1000)
         quad, valid, act = np.asarray(traj.quad), np.asarray(traj.valid), np.asarray(traj.actions)
         for i in range(args.episodes):
@@ -44,7 +44,8 @@ def main() -> None:
         for radius, label in ((12.745, "shell (outer, inner) + safety radius"), (7.255, None)):
             ax.plot(45 + radius * np.cos(th), radius * np.sin(th), "k--", label=label)
         ax.axhline(np.sqrt(2) * 10, color="gray", ls=":", label="action corner (14.1 m)")
-        ax.set(title=spec, xlabel="x [m]", ylabel="distance from the path axis [m]", xlim=(0, 80), ylim=(0, 16))
+        top = max(16.0, float(np.hypot(quad[..., 1], quad[..., 2])[valid].max()) + 1.0)
+        ax.set(title=spec, xlabel="x [m]", ylabel="distance from the path axis [m]", xlim=(0, 80), ylim=(0, top))
         ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(args.out, dpi=90)
