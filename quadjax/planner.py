@@ -286,7 +286,8 @@ def trace_corridor(
     ix0, iy0 = start
     bottleneck = widest[0, ix0, iy0]
     steps = jnp.asarray(steps, jnp.int32)
-    none = (ix0, iy0, steps, jnp.asarray(-1, jnp.int32), jnp.asarray(False), ix0, iy0)
+    # peak only: (peak cell x, y, its slice, its Chebyshev distance, passed, lookahead cell x, y)
+    none = (ix0, iy0, steps, jnp.asarray(-1, jnp.int32), jnp.asarray(False), ix0, iy0) if peak else ()
     (ix, iy, best), _ = jax.lax.scan(forward, (ix0, iy0, none), jnp.arange(1, num_s))
     if not peak:
         return ix, iy, bottleneck, steps

@@ -24,7 +24,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from quadjax.action import ACTION_DIM
 from quadjax.lidar import NUM_AZIMUTH, NUM_ELEVATION
 
 #: The navigation vector o_n (eq 3.28-3.29), field by field: (name, length).
@@ -77,6 +76,8 @@ def observation_space(lidar_history: int = 1, critic_spheres: int = 0, lidar_mem
 
 #: Observation space of the thesis's `quadjax.env.QuadEnv`: one `Box` per observation key.
 OBSERVATION_SPACE: dict[str, Box] = observation_space(1)
+
+
 def action_space(kind: str = "offset") -> Box:
     """Action space of an action kind of `quadjax.registry.ACTIONS` ([-1, 1] in each of its dimensions)."""
     from quadjax import registry  # the kinds' modules load only when named
@@ -85,7 +86,7 @@ def action_space(kind: str = "offset") -> Box:
 
 
 #: Action space of the thesis's `quadjax.env.QuadEnv` (the waypoint's lateral offset over the action scale).
-ACTION_SPACE = Box((ACTION_DIM,), -1.0, 1.0)
+ACTION_SPACE = action_space("offset")
 
 
 def zeros_obs(space: dict[str, Box] | None = None, batch_shape: tuple[int, ...] = ()) -> dict[str, jax.Array]:

@@ -16,8 +16,9 @@ The controller follows the straight segment from the quadcopter's position when 
 (`Segment`): the reference is the segment's point closest to the quadcopter, its tangent the segment's
 direction, no curvature feedforward, and the speed command the controller's cruise speed scaled down linearly
 over the last ``slow_radius_m`` before w, to 0 at w, so that a waypoint reached is held (hover) and r = 0 is a
-hover command. The heading stays the original path's azimuth, as with the offset action
-(``EnvParams.heading_along_path``), so the LiDAR image keeps its meaning while the quadcopter backs up.
+hover command. The heading is always the original path's azimuth at the closest point (the offset action's
+default, ``EnvParams.heading_along_path``, which this kind does not read), so the LiDAR image keeps its
+meaning while the quadcopter backs up.
 
 The reward term it needs is ``RewardParams.progress_per_m`` (`quadjax.reward.progress_reward`).
 """
