@@ -97,6 +97,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--only", action="append", default=[], metavar="ROW",
                    help="evaluate only this row of --suite (repeatable); each row keeps its seed within the suite, "
                         "so its numbers equal the full suite's")
+    p.add_argument("--action", default=None,
+                   help="action kind of the env the planner policies fly (quadjax.registry.ACTIONS, e.g. "
+                        "'spherical'); a learned policy brings its own")
     p.add_argument("--json", dest="json_file", default=None, help="write the results as JSON")
     p.add_argument("--plots", default=None, help="directory for figures")
     p.add_argument("--devices", type=int, default=None,
@@ -116,6 +119,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             p.error(f"--scenario-file {f}: no such file")
     if args.suite == "custom" and not args.scenario_file:
         p.error("--suite custom needs at least one --scenario-file")
+    from quadjax.registry import ACTIONS
+
+    if args.action is not None and args.action not in ACTIONS:
+        p.error(f"--action {args.action}: allowed {', '.join(ACTIONS)}")
+    if args.action is not None and not (args.policy or "").startswith("planner"):
+        p.error(f"--action {args.action}: only for --policy planner* (a learned policy flies the action it was "
+                "trained with)")
     bad = [r for r in args.only if r not in SUITES[args.suite]]
     if bad:
         p.error(f"--only {bad[0]}: not a row of --suite {args.suite} (rows: {', '.join(SUITES[args.suite])})")
@@ -152,6 +162,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
     env_options = getattr(policy, "env_options", {})  # e.g. the LiDAR history the policy was trained with
+    if args.action is not None:  # a planner policy in another action kind (parse_args checked the policy)
+        env_options = {**env_options, "action": args.action}
     worlds: list[tuple[str, object]] = [(name, name) for name in SUITES[args.suite]]
     for f in args.scenario_file:  # validated before anything compiles
         try:

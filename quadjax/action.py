@@ -149,6 +149,18 @@ class OffsetAction:
         return apply_action(path, ref, u_path, u_follow, action, params.lookahead_m, params.action_scale_m)
 
     @staticmethod
+    def toward(path: qpath.Path, u_path: jax.Array, position: jax.Array, offset: jax.Array, params) -> jax.Array:
+        """The action whose waypoint is the lookahead point displaced by the world-frame ``offset`` (..., 3): eq
+        3.27 inverted, (offset . n, offset . b) / scale at the lookahead point, clipped to [-1, 1] (a teacher's
+        label, `quadjax.planner`)."""
+        del position
+        u_look = jnp.minimum(u_path + params.lookahead_m, path.length)
+        _, _, n, b = qpath.frame(path, u_look)
+        scale = jnp.maximum(params.action_scale_m, 1e-6)
+        action = jnp.stack([offset @ n, offset @ b], axis=-1) / scale
+        return jnp.clip(jnp.where(jnp.isfinite(action), action, 0.0), -1.0, 1.0)
+
+    @staticmethod
     def follow(ref: OffsetPath, path: qpath.Path, position: jax.Array, u_path: jax.Array, u_follow: jax.Array,
                params):
         """(u_follow, reference point, dA/du, feedforward, heading, speed scale (None: cruise))."""

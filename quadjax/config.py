@@ -27,6 +27,8 @@ from typing import Any
 
 import yaml
 
+from quadjax import registry
+
 Scenario = str | dict[str, float]
 
 LR_SCHEDULES = ("constant", "linear")
@@ -180,9 +182,11 @@ class TrainConfig:
                  "needs a quadrant teacher (bc_teacher with corner_tolerance_m > 0, the bottleneck objective and "
                  f"no escape), e.g. 'quadrant'; bc_teacher is {self.bc_teacher!r}")
         action = self.env_overrides.get("action", "offset")
-        need(action == "offset" or (self.bc_coef == 0.0 and self.bc_coef_final == 0.0), "bc_coef",
-             f"must be 0 (with bc_coef_final) with env_overrides.action = {action!r}: the planner's labels are "
-             "waypoint offsets (the 'offset' action)")
+        if (self.bc_coef > 0.0 or self.bc_coef_final > 0.0) and action in registry.ACTIONS:
+            need(hasattr(registry.resolve(registry.ACTIONS, action, "action"), "toward"), "bc_coef",
+                 f"must be 0 (with bc_coef_final) with env_overrides.action = {action!r}: the planner labels an "
+                 "action kind through its `toward` (the action toward a displaced lookahead point), which this "
+                 "kind does not define")
         need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")
         need(self.lr_schedule in LR_SCHEDULES, "lr_schedule", f"must be one of {LR_SCHEDULES}")
         need(0.0 < self.adam_eps <= 1.0, "adam_eps", "must be in (0, 1]")
@@ -204,8 +208,6 @@ class TrainConfig:
         need(self.conv_kernel >= 1 and self.conv_kernel % 2 == 1, "conv_kernel", "must be odd and >= 1")
         need(1 <= self.conv_stride <= 15, "conv_stride", "must be in [1, 15]")
         need(self.encoder_features >= 0, "encoder_features", "must be >= 0 (0: no dense layer)")
-        from quadjax import registry
-
         need(self.encoder in registry.ENCODERS, "encoder", f"must be one of {tuple(registry.ENCODERS)}")
         if self.encoder in registry.ENCODERS and self.encoder_options:
             allowed = registry.option_names(registry.resolve(registry.ENCODERS, self.encoder))

@@ -59,6 +59,7 @@ from flax import struct
 
 from quadjax import lidar as qlidar
 from quadjax import path as qpath
+from quadjax import registry as qregistry
 from quadjax.params import check_range
 
 NEG = -1e9  # blocked cell value
@@ -464,25 +465,25 @@ def _plan_args(state, params, planner: PlannerParams) -> tuple:
 
 
 def _offset_action(offset: jax.Array, state, params) -> jax.Array:
-    """A world-frame offset (..., 3) at the lookahead point as the action in [-1, 1]^2 (eq 3.27 inverted)."""
+    """A world-frame offset (3,) or (K, 3) at the lookahead point as the action of ``params.action``'s kind
+    (its ``toward``: for the offset action eq 3.27 inverted, for the spherical one the direction to that point)."""
+    kind = qregistry.resolve(qregistry.ACTIONS, params.action, "EnvParams.action")
     world = state.world
-    u_look = jnp.minimum(state.u_path + params.lookahead_m, world.path.length)
-    _, _, n, b = qpath.frame(world.path, u_look)
-    scale = jnp.maximum(params.action_scale_m, 1e-6)
-    action = jnp.stack([offset @ n, offset @ b], axis=-1) / scale
-    return jnp.clip(jnp.where(jnp.isfinite(action), action, 0.0), -1.0, 1.0)
+    toward = lambda o: kind.toward(world.path, state.u_path, state.quad[0:3], o, params)  # noqa: E731
+    return toward(offset) if offset.ndim == 1 else jax.vmap(toward)(offset)
 
 
 def planner_action(state, params, planner: PlannerParams | None = None) -> jax.Array:
-    """The planner's action a in [-1, 1]^2 for one `quadjax.env.EnvState` (eq 3.27 inverted at the plan)."""
+    """The planner's action for one `quadjax.env.EnvState`: the plan's offset as an action of ``params.action``'s
+    kind (`_offset_action`)."""
     planner = DEFAULT if planner is None else planner
     offset, _ = plan_offset(*_plan_args(state, params, planner))
     return _offset_action(offset, state, params)
 
 
 def planner_corner_actions(state, params, planner: PlannerParams) -> jax.Array:
-    """`plan_corner_offsets` as actions (4, 2) for one `quadjax.env.EnvState`: the quadrant teacher's acceptable
-    plans (its own choice among them, the others replaced by it where out of tolerance)."""
+    """`plan_corner_offsets` as actions (4, action dim) for one `quadjax.env.EnvState`: the quadrant teacher's
+    acceptable plans (its own choice among them, the others replaced by it where out of tolerance)."""
     offsets, _ = plan_corner_offsets(*_plan_args(state, params, planner))
     return _offset_action(offsets, state, params)
 
@@ -543,8 +544,8 @@ def plan_actions(states, params, planner: PlannerParams) -> jax.Array:
 
 
 def plan_corner_actions(states, params, planner: PlannerParams) -> jax.Array:
-    """`planner_corner_actions` for a batch of `quadjax.env.EnvState`: (batch, 4, 2), the candidate labels of the
-    multiple-choice distillation loss (``bc_candidates`` of `quadjax.config.TrainConfig`)."""
+    """`planner_corner_actions` for a batch of `quadjax.env.EnvState`: (batch, 4, action dim), the candidate labels of
+    the multiple-choice distillation loss (``bc_candidates`` of `quadjax.config.TrainConfig`)."""
     return jax.vmap(planner_corner_actions, in_axes=(0, None, None))(states, params, planner)
 
 

@@ -37,7 +37,7 @@ import optax
 from flax import struct
 from flax.training.train_state import TrainState
 
-from quadjax.config import TrainConfig
+from quadjax.config import ConfigError, TrainConfig
 from quadjax.losses import compute_gae, distillation_sums, distillation_weight, ppo_loss_terms
 from quadjax.networks import ActorCritic, example_obs
 from quadjax.normalization import ObsNorm, normalize_obs, obs_norm_init, obs_norm_update
@@ -247,6 +247,14 @@ def make_trainer(
     def norm(obs_norm: ObsNorm, obs: Obs) -> Obs:
         return normalize_obs(obs_norm, obs, config.obs_norm, config.obs_clip)
 
+    def check_labels(shape: tuple[int, ...]) -> tuple[int, ...]:
+        """The teacher's label shape (trace time): its last axis must be the actor's action dimension (a
+        mismatch would broadcast silently in the distillation loss)."""
+        if shape[-1] != network.action_dim:
+            raise ConfigError(f"bc_coef: the teacher labels {shape[-1]}-D actions, the actor has {network.action_dim}"
+                              " (an action kind whose `toward` does not match its `dim`); set bc_coef = 0")
+        return shape
+
     # -----------------------------------------------------------------------------------------------------
     def init(key: jax.Array, env_params: Any = None) -> RunnerState:
         env_params = default_env_params if env_params is None else env_params
@@ -259,7 +267,8 @@ def make_trainer(
         if use_buffer:
             size = config.bc_buffer
             # the teacher's label shape: (action_dim,), or (K, action_dim) for a teacher of candidate labels
-            label_shape = jax.eval_shape(teacher, jax.tree.map(lambda x: x[:1], env_state), env_params).shape[1:]
+            label_shape = check_labels(jax.eval_shape(teacher, jax.tree.map(lambda x: x[:1], env_state),
+                                                      env_params).shape[1:])
             buffer = LabelBuffer(
                 obs={k: jnp.zeros((size, *v.shape[1:]), v.dtype) for k, v in obs.items()},
                 label=jnp.zeros((size, *label_shape), jnp.float32),
@@ -284,6 +293,7 @@ def make_trainer(
                 pick = jax.random.choice(jax.random.fold_in(step_key, 1), num_envs, (labels_per_step,), replace=False,
                                          p=weight / jnp.sum(weight))
                 taught = teacher(jax.tree.map(lambda x: x[pick], env_state), env_params)
+                check_labels(taught.shape[1:])
                 label = jnp.zeros((num_envs, *taught.shape[1:]), jnp.float32).at[pick].set(taught)
                 label_mask = jnp.zeros((num_envs,), jnp.float32).at[pick].set(1.0)
                 fresh = (jax.tree.map(lambda x: x[pick], obs), taught) if use_buffer else None  # raw, for the buffer

@@ -78,6 +78,25 @@ def reference(segment: Segment, position: jax.Array, slow_radius_m) -> tuple[jax
     return point, e, scale
 
 
+def action_toward(path: qpath.Path, u_closest: jax.Array, position: jax.Array, target: jax.Array,
+                  radius_m) -> jax.Array:
+    """The action (3,) whose waypoint is ``target`` (`waypoint` inverted): its direction from ``position`` in the
+    frame at the closest point, the radius min(|target - position|, ``radius_m``) (a target farther away is
+    flown toward at full radius)."""
+    _, d1, _ = qpath.evaluate(path, u_closest)
+    t = d1 / jnp.maximum(jnp.linalg.norm(d1), 1e-9)
+    h, v = qpath.lateral_frame(t)
+    d = target - position
+    dist = jnp.linalg.norm(d)
+    e = d / jnp.maximum(dist, 1e-9)
+    az = jnp.arctan2(e @ h, e @ t) / jnp.pi
+    el = jnp.arcsin(jnp.clip(e @ v, -1.0, 1.0)) / (0.5 * jnp.pi)
+    rad = 2.0 * jnp.minimum(dist, radius_m) / jnp.maximum(radius_m, 1e-6) - 1.0
+    action = jnp.stack([az, el, rad])
+    action = jnp.where(dist > 1e-6, action, jnp.array([0.0, 0.0, -1.0]))  # at the target: hold (radius 0)
+    return jnp.clip(jnp.where(jnp.isfinite(action), action, 0.0), -1.0, 1.0)
+
+
 class SphericalAction:
     """The spherical waypoint as a registered action kind (`quadjax.registry.ACTIONS` "spherical"; the
     interface of `quadjax.action.OffsetAction`). Reads ``EnvParams.waypoint_radius_m`` and ``slow_radius_m``."""
@@ -93,6 +112,14 @@ class SphericalAction:
               action: jax.Array, params) -> Segment:
         del ref, u_follow
         return apply_action(path, u_path, position, action, params.waypoint_radius_m)
+
+    @staticmethod
+    def toward(path: qpath.Path, u_path: jax.Array, position: jax.Array, offset: jax.Array, params) -> jax.Array:
+        """The action toward the lookahead point displaced by the world-frame ``offset`` (3,) (the offset
+        action's waypoint, eq 3.27, here reached in a straight line: a teacher's label, `quadjax.planner`)."""
+        u_look = jnp.minimum(u_path + params.lookahead_m, path.length)
+        target = qpath.evaluate(path, u_look)[0] + offset
+        return action_toward(path, u_path, position, target, params.waypoint_radius_m)
 
     @staticmethod
     def follow(ref: Segment, path: qpath.Path, position: jax.Array, u_path: jax.Array, u_follow: jax.Array,

@@ -83,6 +83,12 @@ def test_bad_arguments_exit_before_compiling(capsys):
         evaluate.main(["--episodes", "0"])
     with pytest.raises(SystemExit):
         evaluate.main(["--suite", "custom", "--scenario-file", "/nonexistent.json"])
+    with pytest.raises(SystemExit):
+        evaluate.main(["--policy", "planner", "--action", "polar"])
+    assert "--action polar: allowed offset, spherical" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # a learned policy flies the action it was trained with
+        evaluate.main(["--policy", "runs/x", "--action", "spherical"])
+    assert "only for --policy planner" in capsys.readouterr().err
 
 
 def test_bad_policy_is_one_line_error(capsys):

@@ -410,6 +410,16 @@ def test_multiple_choice_distillation_learns_one_mode_where_the_mean_of_two_is_w
     assert reach["both"] > 0.8 and reach["either"] < 0.5, reach
 
 
+def test_a_teacher_of_the_wrong_action_dimension_is_a_config_error():
+    """Labels (n, 3) against a 2-D actor would broadcast silently in the loss: caught while tracing init."""
+    for buffer in (0, 128):  # the rollout's labels, and (with a buffer) init's label shape
+        config = TrainConfig(**TINY, total_steps=8 * 16 * 2, bc_coef=1.0, bc_labels=64, bc_buffer=buffer)
+        trainer = ppo.make_trainer(config, env=ConstantRewardEnv(episode_length=8),
+                                   teacher=lambda states, params: jnp.zeros((states.target.shape[0], 3)))
+        with pytest.raises(ConfigError, match="bc_coef: the teacher labels 3-D actions, the actor has 2"):
+            jax.eval_shape(trainer.train, ppo.seed_key(0))
+
+
 def test_distillation_teaches_a_mapping_the_reward_does_not():
     """The reward (ConstantRewardEnv) ignores the action, so only the behaviour-cloning term can move the
     policy mean; the teacher's state-dependent action -target must be learned from the labelled samples."""

@@ -12,7 +12,7 @@ import pytest
 import quadjax.env as qenv
 from quadjax import path as qpath
 from quadjax import spherical
-from quadjax.config import ConfigError, from_dict
+from quadjax.config import from_dict
 from quadjax.ppo import make_network
 from quadjax.spaces import action_space
 
@@ -50,6 +50,49 @@ def test_waypoint_matches_a_numpy_transcription():
         az, el, r = np.pi * a[0], np.pi / 2 * a[1], 5.0 * (a[2] + 1.0) / 2.0
         want = pos + r * (np.cos(el) * np.cos(az) * t + np.cos(el) * np.sin(az) * h + np.sin(el) * v)
         np.testing.assert_allclose(got, want, atol=1e-4)
+
+
+def test_toward_inverts_the_waypoint_and_caps_the_radius():
+    """`action_toward` is `waypoint` inverted: its action's waypoint is the target (within the radius), and a
+    target farther away gives the full radius along the direction to it."""
+    rng = np.random.default_rng(7)
+    wp = np.cumsum(rng.normal(size=(5, 3)) * [6.0, 6.0, 2.0] + [8.0, 0.0, 0.0], axis=0)
+    path = qpath.path_from_waypoints(jnp.asarray(wp, jnp.float32))
+    for i in range(12):
+        u = jnp.float32(rng.uniform(1.0, float(path.length) - 1.0))
+        pos = jnp.asarray(rng.normal(size=3) * 2.0, jnp.float32)
+        d = rng.normal(size=3)
+        d *= (rng.uniform(0.5, 4.9) if i % 2 else rng.uniform(8.0, 30.0)) / np.linalg.norm(d)
+        a = spherical.action_toward(path, u, pos, pos + jnp.asarray(d, jnp.float32), 5.0)
+        assert np.all(np.abs(np.asarray(a)) <= 1.0)
+        w = np.asarray(spherical.waypoint(path, u, pos, a, 5.0)) - np.asarray(pos)
+        want = d if i % 2 else 5.0 * d / np.linalg.norm(d)
+        np.testing.assert_allclose(w, want, atol=2e-3)
+    held = spherical.action_toward(path, jnp.float32(3.0), jnp.ones(3), jnp.ones(3), 5.0)
+    np.testing.assert_allclose(np.asarray(held), [0.0, 0.0, -1.0])  # at the target: radius 0, hold
+
+
+def test_the_planner_labels_the_spherical_action_toward_its_plan(sph):
+    """The planner in the spherical action (`evaluate.py --policy planner --action spherical`, the distillation
+    teacher of configs/spherical_dagger.yaml): its action's waypoint is the lookahead point displaced by the
+    plan's offset, the same offset the offset action commands."""
+    from quadjax import planner
+
+    env = qenv.make("intermediate", **OPTIONS)
+    params = env.default_params
+    _, state = env.reset(jax.random.PRNGKey(4), params)
+    u = float(state.world.path.length) / 2.0 - 12.0  # 12 m before the sphere on the path: a detour is planned
+    p0 = qpath.evaluate(state.world.path, jnp.float32(u))[0]
+    state = state.replace(quad=state.quad.at[0:3].set(p0), u_path=jnp.float32(u))
+    plan = planner.TEACHERS["local"]
+    offset, _ = planner.plan_offset(*planner._plan_args(state, params, plan))
+    assert float(jnp.linalg.norm(offset)) > 0.5
+    action = planner.planner_action(state, params, plan)
+    assert action.shape == (3,)
+    target = qpath.evaluate(state.world.path, jnp.float32(u + params.lookahead_m))[0] + offset
+    w = spherical.waypoint(state.world.path, state.u_path, p0, action, params.waypoint_radius_m)
+    np.testing.assert_allclose(np.asarray(w - p0), np.asarray(
+        (target - p0) * jnp.minimum(1.0, params.waypoint_radius_m / jnp.linalg.norm(target - p0))), atol=2e-3)
 
 
 def test_reference_is_the_nearest_segment_point_and_slows_to_the_waypoint():
@@ -106,8 +149,7 @@ def test_spherical_contract_network_and_config():
     mean, log_std, value = net.apply(net.init(jax.random.PRNGKey(0), obs), obs)
     assert mean.shape == (4, 3) and value.shape == (4,)
     assert qenv.observation_options(config.env_overrides) == {"action": "spherical"}  # travels to evaluation
-    with pytest.raises(ConfigError, match="bc_coef"):
-        from_dict({"env_overrides": OPTIONS, "bc_coef": 1.0})
+    assert from_dict({"env_overrides": OPTIONS, "bc_coef": 1.0}).bc_coef == 1.0  # the planner labels it (toward)
     with pytest.raises(ValueError, match="EnvParams.action"):
         qenv.make("beginner", action="polar")
     with pytest.raises(ValueError, match="RewardParams.progress_per_m"):
