@@ -23,11 +23,14 @@ import math
 import typing
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from quadjax import registry
+
+if TYPE_CHECKING:
+    from quadjax.env_options import EnvConfig
 
 Scenario = str | dict[str, float]
 
@@ -42,6 +45,18 @@ class ConfigError(ValueError):
     """A configuration problem; the message names every offending field."""
 
 
+def _env_config_class() -> type:
+    from quadjax.env_options import EnvConfig  # imports the env (JAX): only once a config is built
+
+    return EnvConfig
+
+
+def _env_config(value: Any) -> EnvConfig:
+    """``value`` (None, a mapping or an `EnvConfig`) as a checked `quadjax.env_options.EnvConfig`."""
+    cls = _env_config_class()
+    return value if isinstance(value, cls) else cls.from_mapping(value)
+
+
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
     """Everything that defines a training run. Frozen and hashable (tuples, no lists)."""
@@ -52,7 +67,9 @@ class TrainConfig:
 
     # --- environment -------------------------------------------------------------------------------------
     scenario: Scenario = "train"  # a scenario name, or {name: weight} for a mixture of scenarios
-    env_overrides: dict[str, Any] = dataclasses.field(default_factory=dict)  # -> quadjax.env.make(**...)
+    # environment options (`quadjax.env_options.EnvConfig`, typed; YAML: a mapping of EnvParams fields, e.g.
+    # {action: spherical, reward: {progress_per_m: 50}}); a mapping given here is checked and converted
+    env_overrides: EnvConfig = dataclasses.field(default_factory=lambda: _env_config({}))
     num_envs: int = 8  # N_A, parallel actors
 
     # --- PPO (Table 3.3, ERRATA) -------------------------------------------------------------------------
@@ -131,6 +148,13 @@ class TrainConfig:
     def num_updates(self) -> int:
         """PPO updates in the run: total_steps // batch_size (the budget is rounded down)."""
         return self.total_steps // self.batch_size
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.env_overrides, _env_config_class()):
+            try:
+                object.__setattr__(self, "env_overrides", _env_config(self.env_overrides))
+            except (TypeError, ValueError) as err:
+                raise ConfigError(f"env_overrides: {err}") from None
 
     def replace(self, **changes: Any) -> TrainConfig:
         """A copy with ``changes`` applied, coerced and validated."""
@@ -248,7 +272,7 @@ class TrainConfig:
 
 
 FIELDS: dict[str, dataclasses.Field] = {f.name: f for f in dataclasses.fields(TrainConfig)}
-_TYPES: dict[str, Any] = typing.get_type_hints(TrainConfig)
+_TYPES: dict[str, Any] = typing.get_type_hints(TrainConfig, localns={"EnvConfig": object})  # coerced by name
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -306,12 +330,21 @@ def _coerce(name: str, value: Any) -> Any:
             if isinstance(value, Mapping):
                 return {str(k): _number(w) for k, w in value.items()}
             raise TypeError(f"a scenario name or a {{name: weight}} mapping, not {value!r}")
-        if name in ("env_overrides", "encoder_options"):
+        if name == "env_overrides":
+            if value is not None and not isinstance(value, (Mapping, _env_config_class())):
+                raise TypeError(f"a mapping of environment options to values, not {value!r}")
+            try:
+                return _env_config(value)
+            except ValueError as err:  # names the option (and the nested field) and what it expects
+                raise ConfigError(f"env_overrides: {err}") from None
+        if name == "encoder_options":
             if value is None:
                 return {}
             if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
                 raise TypeError(f"a mapping of field names to values, not {value!r}")
             return dict(value)
+    except ConfigError:
+        raise
     except (TypeError, ValueError) as err:
         raise ConfigError(f"{name} = {value!r}: expected {err}") from None
     raise AssertionError(f"no coercion for field {name} of type {kind}")  # pragma: no cover
@@ -345,6 +378,9 @@ def to_dict(config: TrainConfig) -> dict[str, Any]:
     out = {}
     for name in FIELDS:
         v = getattr(config, name)
+        if name == "env_overrides":
+            out[name] = v.to_dict()
+            continue
         out[name] = list(v) if isinstance(v, tuple) else (dict(v) if isinstance(v, dict) else v)
     return out
 

@@ -22,7 +22,6 @@ environment actually finished (`lax.cond` over the batch), which is the fast pat
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any, TypedDict
 
@@ -528,39 +527,7 @@ class QuadEnv:
 # --------------------------------------------------------------------------------------------------------
 # Construction
 # --------------------------------------------------------------------------------------------------------
-_SCALAR_FIELDS = {
-    f.name
-    for f in dataclasses.fields(EnvParams)
-    if f.name not in ("scenarios", "scenario_weights", "quad", "gains", "reward", "perturb")
-}
-_NESTED = {"quad": QuadParams, "gains": ControllerGains, "reward": qreward.RewardParams}
-_SPECIAL = {"max_obstacles", "start_noise_m", "perturb"}
-
-
 ScenarioArg = str | qscen.ScenarioSpec | Mapping[str, float] | Sequence[str] | Sequence[qscen.ScenarioSpec]
-
-
-def _like_default(cls: type, name: str, value: Any) -> Any:
-    """An override in the Python type of the field's default (int <-> float as the field's default, numpy
-    scalars -> Python numbers, lists -> tuples), so that params differing only in values share one compiled program:
-    ``lookahead_m=3`` must not retrace the step that ``lookahead_m=5.0`` compiled."""
-    default = {f.name: f.default for f in dataclasses.fields(cls)}.get(name)
-
-    def coerce(v, d):
-        if isinstance(v, np.generic):
-            v = v.item()
-        if isinstance(d, float) and isinstance(v, int) and not isinstance(v, bool):
-            return float(v)
-        if isinstance(d, int) and not isinstance(d, bool) and isinstance(v, float) and v.is_integer():
-            return int(v)
-        return v
-
-    if isinstance(value, (list, tuple)):
-        value = tuple(value)
-        if isinstance(default, tuple) and len(default) == len(value):
-            return tuple(coerce(v, d) for v, d in zip(value, default, strict=True))
-        return value
-    return coerce(value, default)
 
 
 def _specs_from_arg(scenario: ScenarioArg, capacity: int | None) -> tuple[list, list[float], tuple[str, ...]]:
@@ -593,10 +560,9 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
     ``start_noise_m`` (replaces every scenario's start noise) and ``perturb={...}`` (`quadjax.perturb`
     ranges, e.g. ``perturb={"lidar_noise_m": (0, 0.5), "wind_mps": 3}``). Unknown names raise `ValueError`.
     """
-    unknown = set(overrides) - _SCALAR_FIELDS - set(_NESTED) - _SPECIAL
-    if unknown:
-        allowed = sorted(_SCALAR_FIELDS | set(_NESTED) | _SPECIAL)
-        raise ValueError(f"unknown environment option(s) {sorted(unknown)}; allowed: {', '.join(allowed)}")
+    from quadjax.env_options import NESTED, normalize  # its own module (it imports EnvParams from here)
+
+    overrides = normalize(overrides)  # names and kinds checked, values coerced to the defaults' types
     capacity = overrides.pop("max_obstacles", None)
     if capacity is not None:
         if not isinstance(capacity, int) or capacity < qscen.RANDOM_SLOTS + 1 or capacity > 4096:
@@ -611,22 +577,10 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
     if noise is not None:
         check_range("EnvParams", "start_noise_m", noise, 0.0, 1000.0)
         specs = [s.replace(start_noise_m=jnp.asarray(noise, jnp.float32)) for s in specs]
-    nested = {}
-    for name, cls in _NESTED.items():
-        sub = overrides.pop(name, None) or {}
-        if isinstance(sub, cls):
-            nested[name] = sub
-            continue
-        fields = {f.name for f in dataclasses.fields(cls)}
-        bad = set(sub) - fields
-        if bad:
-            raise ValueError(f"unknown {name} option(s) {sorted(bad)}; allowed: {', '.join(sorted(fields))}")
-        sub = {k: _like_default(cls, k, v) for k, v in sub.items()}
-        nested[name] = cls(**sub)
+    nested = {name: cls(**overrides.pop(name, {})) for name, cls in NESTED.items()}
     w = np.asarray(weights, np.float64)
     if np.any(~np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
         raise ValueError(f"scenario weights {weights} must be finite, >= 0 and not all zero")
-    overrides = {k: _like_default(EnvParams, k, v) for k, v in overrides.items()}
     params = EnvParams(
         scenarios=qscen.stack_specs(specs),
         scenario_weights=jnp.asarray(w / w.sum(), jnp.float32),
@@ -637,11 +591,12 @@ def make_params(scenario: ScenarioArg = "train", **overrides: Any) -> EnvParams:
     return params.validate()
 
 
-def observation_options(env_overrides: Mapping[str, Any]) -> dict[str, Any]:
+def observation_options(env_overrides: Any) -> dict[str, Any]:
     """The `OBSERVATION_OPTIONS` and `ACTION_OPTIONS` among a training config's ``env_overrides``: what an
     evaluation env needs so that a policy trained with them observes what it was trained on (e.g. its LiDAR
     history) and its actions mean what they meant in training (e.g. the spherical waypoint)."""
-    return {k: env_overrides[k] for k in (*OBSERVATION_OPTIONS, *ACTION_OPTIONS) if k in env_overrides}
+    options = env_overrides.overrides() if hasattr(env_overrides, "overrides") else env_overrides  # EnvConfig
+    return {k: options[k] for k in (*OBSERVATION_OPTIONS, *ACTION_OPTIONS) if k in options}
 
 
 def make(scenario: ScenarioArg = "train", **overrides: Any) -> QuadEnv:

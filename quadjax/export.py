@@ -66,10 +66,10 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         raise ExportError(f"{source}: encoder {config.encoder!r} cannot be exported (only the thesis's 'cnn')")
     for option, off, what in (("lidar_history", 1, "history"), ("lidar_memory", 0, "memory")):
         if config.env_overrides.get(option, off) != off:
-            raise ExportError(f"{source}: a policy with a LiDAR {what} ({option} = {config.env_overrides[option]}) "
+            raise ExportError(f"{source}: a policy with a LiDAR {what} ({option} = {config.env_overrides.get(option)}) "
                               "cannot be exported (only the thesis's one scan)")
     if config.env_overrides.get("action", "offset") != "offset":
-        raise ExportError(f"{source}: a policy with the {config.env_overrides['action']!r} action cannot be "
+        raise ExportError(f"{source}: a policy with the {config.env_overrides.get('action')!r} action cannot be "
                           "exported (only the thesis's waypoint offset)")
     if config.activation not in EXPORT_ACTIVATIONS:
         raise ExportError(f"{source}: activation {config.activation!r} cannot be exported "

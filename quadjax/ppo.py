@@ -191,7 +191,7 @@ WORLD_FILE_SUFFIXES = (".json", ".yaml", ".yml")
 
 
 def make_env(config: TrainConfig):
-    """``quadjax.env.make(config.scenario, **config.env_overrides)`` (validates the overrides).
+    """``quadjax.env.make(config.scenario, **config.env_overrides.overrides())`` (validates the overrides).
 
     ``scenario`` is a scenario name, a ``{name: weight}`` mixture, or the path of a custom world file
     (JSON/YAML, `quadjax.scenarios.load_world_file`).
@@ -202,7 +202,7 @@ def make_env(config: TrainConfig):
     scenario = config.scenario
     if isinstance(scenario, str) and scenario.lower().endswith(WORLD_FILE_SUFFIXES):
         scenario = qscen.load_world_file(scenario)
-    return qenv.make(scenario, **config.env_overrides)
+    return qenv.make(scenario, **config.env_overrides.overrides())
 
 
 def make_trainer(

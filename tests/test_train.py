@@ -58,7 +58,8 @@ def test_cli_overrides_and_coercion(tmp_path):
     ])
     c = args.config
     assert (c.num_envs, c.learning_rate, c.actor_hidden, c.seed, c.total_steps) == (6, 1e-3, (256, 128), 7, 6000)
-    assert c.scenario == {"beginner": 1.0, "expert": 3.0} and c.env_overrides == {"lookahead_m": 4}
+    assert c.scenario == {"beginner": 1.0, "expert": 3.0} and c.env_overrides.to_dict() == {"lookahead_m": 4.0}
+    assert c.env_overrides.lookahead_m == 4.0 and c.env_overrides.action is None  # typed, None: the default
     assert c.wrap_elevation is False and c.num_steps == 64  # the rest from the file
     assert args.run_dir == tmp_path / "run" and not args.resume
     assert from_dict({"adam_eps": "1e-5", "num_steps": 64.0}).adam_eps == 1e-5  # PyYAML reads 1e-5 as text
@@ -109,11 +110,16 @@ def test_bad_values_on_the_command_line_and_in_files(tmp_path, capsys):
 
 
 def test_environment_options_are_checked_before_compiling(tmp_path, capsys):
-    """Scenario names and env_overrides are validated by quadjax.env.make when the trainer is built."""
+    """env_overrides are checked when the config is parsed (`quadjax.env_options`: the argument parser exits),
+    scenario names by quadjax.env.make when the trainer is built; both exit 2 before anything compiles."""
     for flag, value, word in (("--env-overrides", "{lookahed_m: 3}", "lookahed_m"),
+                              ("--env-overrides", "{reward: {r_collision: big}}", "reward.r_collision"),
                               ("--scenario", "expertt", "expertt")):
         t0 = time.perf_counter()
-        code = train_script.main(["--config", str(SMOKE), flag, value, "--out", str(tmp_path / word)])
+        try:
+            code = train_script.main(["--config", str(SMOKE), flag, value, "--out", str(tmp_path / word)])
+        except SystemExit as exc:
+            code = exc.code
         assert code == 2 and word in capsys.readouterr().err
         assert time.perf_counter() - t0 < 20.0  # no compilation happened
         assert not (tmp_path / word / "metrics.jsonl").exists()
