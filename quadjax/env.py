@@ -93,7 +93,11 @@ class EnvParams:
     lidar_range_m: float = qlidar.RANGE_M  # d_max (Table 3.4)
     safety_radius_m: float = 1.0  # collision when |p - c| <= r + 1 m
     success_radius_m: float = 1.0  # d_accept around the final waypoint
-    end_tolerance_m: float = 0.5  # success when progress is within 0.5 m of the end
+    end_tolerance_m: float = 0.5  # success when progress is within 0.5 m of the end ...
+    # ... and the quadcopter within this distance of the path (ERRATA's progress criterion has no such bound; the
+    # offset action cannot leave the path by more than ~14 m, the spherical one can: without it a policy that
+    # flies 70 m across, past the end's normal plane, would succeed)
+    end_offset_max_m: float = 15.0
     max_sim_steps: int = 60_000  # t_max
     heading_along_path: bool = True  # yaw reference: original path's azimuth (False: alternative path's)
     max_offset_feedforward_mps2: float = 1.0  # cap on the alternative path's extra curvature feedforward
@@ -137,6 +141,7 @@ class EnvParams:
         check_range(o, "safety_radius_m", self.safety_radius_m, 0.0, 100.0)
         check_range(o, "success_radius_m", self.success_radius_m, 0.0, 100.0, low_inclusive=False)
         check_range(o, "end_tolerance_m", self.end_tolerance_m, 0.0, 100.0)
+        check_range(o, "end_offset_max_m", self.end_offset_max_m, 0.0, 1000.0, low_inclusive=False)
         check_range(o, "max_sim_steps", self.max_sim_steps, 1, 10**9)
         check_range(o, "max_offset_feedforward_mps2", self.max_offset_feedforward_mps2, 0.0, 100.0)
         check_range(o, "sim_substeps", self.sim_substeps, 1, 1000)
@@ -397,7 +402,7 @@ class QuadEnv:
             )
             collided = clearance <= params.safety_radius_m
             success = (jnp.linalg.norm(pos - end_point) < params.success_radius_m) | (
-                u_path_new >= path.length - params.end_tolerance_m
+                (u_path_new >= path.length - params.end_tolerance_m) & (dist <= params.end_offset_max_m)
             )
             crashed = collided | diverged
             r = qreward.step_reward(dist, r_ca, crashed, params.reward)

@@ -207,3 +207,24 @@ def test_a_third_party_action_needs_one_module_and_one_registry_line(monkeypatch
         _, state, *_ = step(jax.random.PRNGKey(0), state, jnp.array([1.0]), params)
     h, _ = qpath.lateral_frame(qpath.evaluate(state.world.path, state.u_path)[1])
     assert float((np.asarray(state.quad[0:3]) - start) @ np.asarray(h)) > 0.5
+
+
+def test_progress_counts_as_success_only_near_the_path(sph):
+    """ERRATA's progress criterion (closest point within end_tolerance_m of the path's end) plus quadjax's bound
+    ``end_offset_max_m``: the spherical action can fly anywhere, and a quadcopter 30 m beside the path past its
+    end has not followed it (a 3-update smoke policy "succeeded" so with an APE of 70 m)."""
+    env, params, step = sph
+    _, state = env.reset(jax.random.PRNGKey(6), params)
+    path = state.world.path
+    end, tangent, _ = qpath.evaluate(path, path.length)
+    tangent = tangent / jnp.linalg.norm(tangent)
+    side = jnp.cross(tangent, jnp.array([0.0, 0.0, 1.0]))
+    side = side / jnp.linalg.norm(side)
+    outcome = {}
+    for off in (5.0, 30.0):  # beside the end, 2 m past its normal plane: the closest point is the end
+        pos = end + 2.0 * tangent + off * side
+        s = state.replace(quad=state.quad.at[0:3].set(pos).at[6:12].set(0.0), u_path=path.length - 0.2,
+                          offset=spherical.hold(pos))
+        _, _, _, term, _, info = step(jax.random.PRNGKey(1), s, jnp.array([0.0, 0.0, -1.0]), params)
+        outcome[off] = (bool(info["success"]), bool(term))
+    assert outcome == {5.0: (True, True), 30.0: (False, False)}, outcome
