@@ -47,8 +47,9 @@ MAX_LIDAR_HISTORY = 16  # EnvParams.lidar_history: at most this many stacked sca
 #: travel with it to every evaluation world (`observation_options`). ``critic_spheres`` is not among them: only
 #: the value network reads those, and a policy runs without them (`quadjax.networks.ActorCritic`).
 OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride", "lidar_memory", "lidar_memory_stride")
-#: `EnvParams` fields that define what the policy's action means: they travel with it too.
-ACTION_OPTIONS = ("action", "waypoint_radius_m", "slow_radius_m")
+#: `EnvParams` fields that define what the policy's action means (and the lookahead point its navigation vector
+#: points to): they travel with it too.
+ACTION_OPTIONS = ("action", "waypoint_radius_m", "slow_radius_m", "lookahead_m", "action_scale_m")
 MAX_LIDAR_MEMORY = 64  # EnvParams.lidar_memory: at most this many registered scans
 MEMORY_RETURNS = 64  # lidar_memory: of each scan's 225 returns, the nearest this many are kept
 MAX_CRITIC_SPHERES = 64  # EnvParams.critic_spheres: at most this many

@@ -149,6 +149,8 @@ def test_spherical_contract_network_and_config():
     mean, log_std, value = net.apply(net.init(jax.random.PRNGKey(0), obs), obs)
     assert mean.shape == (4, 3) and value.shape == (4,)
     assert qenv.observation_options(config.env_overrides) == {"action": "spherical"}  # travels to evaluation
+    looked = from_dict({"env_overrides": {**OPTIONS, "lookahead_m": 3, "max_sim_steps": 3000}}).env_overrides
+    assert qenv.observation_options(looked) == {"action": "spherical", "lookahead_m": 3.0}  # not max_sim_steps
     assert from_dict({"env_overrides": OPTIONS, "bc_coef": 1.0}).bc_coef == 1.0  # the planner labels it (toward)
     with pytest.raises(ValueError, match="EnvParams.action"):
         qenv.make("beginner", action="polar")
