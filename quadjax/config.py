@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from quadjax import registry
+from quadjax.errors import ConfigError
 
 if TYPE_CHECKING:
     from quadjax.env_options import EnvConfig
@@ -39,10 +40,6 @@ OBS_NORM_MODES = ("none", "nav", "all")
 
 #: Fields that may differ between a run and its resumption (they do not change the computation).
 RUN_CONTROL_FIELDS = ("total_steps", "updates_per_chunk", "checkpoint_every", "eval_every", "eval_episodes")
-
-
-class ConfigError(ValueError):
-    """A configuration problem; the message names every offending field."""
 
 
 def _env_config_class() -> type:

@@ -16,7 +16,7 @@ import jax
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from quadjax.config import ConfigError
+from quadjax.errors import ConfigError
 
 #: Name of the mesh axis the environment batch is split over.
 AXIS = "envs"

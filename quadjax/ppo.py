@@ -169,8 +169,8 @@ class Trainer(NamedTuple):
     """The pieces of the training program for one config (see `make_trainer`).
 
     ``init(key, env_params=None)``, ``update(runner, env_params)`` and ``train(key, env_params=None)`` are
-    pure functions; ``run_updates(runner, n, env_params=None)`` is their jitted chunk and
-    ``compile_updates(runner, n)`` its ahead-of-time compiled form (``fn(runner) -> (runner, metrics)``).
+    pure functions; ``run_updates(runner, n, env_params=None)`` is their jitted chunk (the ahead-of-time compiled,
+    sharded form that train.py runs is `quadjax.scaling.ScaledTrainer.compile_updates`, its one home).
     Environment parameters are *arguments* of the compiled program, not constants baked into it, so one
     compiled program serves every scenario with the same array shapes (``env_params=None``: the default).
     """
@@ -182,7 +182,6 @@ class Trainer(NamedTuple):
     init: Callable[..., RunnerState]
     update: Callable[[RunnerState, Any], tuple[RunnerState, Metrics]]
     run_updates: Callable[..., tuple[RunnerState, Metrics]]
-    compile_updates: Callable[[RunnerState, int], Callable[[RunnerState], tuple[RunnerState, Metrics]]]
     train: Callable[..., tuple[RunnerState, Metrics]]
     num_updates: int
 
@@ -430,19 +429,12 @@ def make_trainer(
         """``n`` updates in one compiled call; metrics are stacked arrays of shape (n,)."""
         return _run_updates(runner, default_env_params if env_params is None else env_params, n)
 
-    def compile_updates(runner: RunnerState, n: int, env_params: Any = None):
-        """Compile `run_updates` for ``n`` updates now; returns ``fn(runner) -> (runner, metrics)``."""
-        env_params = default_env_params if env_params is None else env_params
-        compiled = _run_updates.lower(runner, env_params, n).compile()
-        return lambda r: compiled(r, env_params)
-
     def train(key: jax.Array, env_params: Any = None) -> tuple[RunnerState, Metrics]:
         """The whole run, pure in ``key`` (jit/vmap it); metrics have shape (num_updates,)."""
         env_params = default_env_params if env_params is None else env_params
         return jax.lax.scan(lambda r, _: update(r, env_params), init(key, env_params), None, length=num_updates)
 
-    return Trainer(config, env, default_env_params, network, init, update, run_updates, compile_updates, train,
-                   num_updates)
+    return Trainer(config, env, default_env_params, network, init, update, run_updates, train, num_updates)
 
 
 def make_train(config: TrainConfig, env: Any = None) -> Callable[[jax.Array], tuple[RunnerState, Metrics]]:

@@ -1,0 +1,11 @@
+"""The project's error for bad input: `ConfigError`, raised before anything is traced or compiled.
+
+Its own module so that low-level modules (`quadjax.devices`) can raise it without importing the training config
+(`quadjax.config` re-exports it, where it is usually caught).
+"""
+
+from __future__ import annotations
+
+
+class ConfigError(ValueError):
+    """A configuration problem; the message names every offending field."""
