@@ -1,7 +1,9 @@
-# Issue 11, session 15: configs/spherical_dagger.yaml with the distillation annealed to 0 (bc_coef_final 0): PPO
-# alone in the spherical action found the dead end's escape in 2 of 3 seeds, spherical_dagger (annealed to 0.5,
-# the teacher an anchor to the end) in 0 of 2 while passing the vertical column: does letting PPO take over keep
-# the teacher's sideways detours and recover the dead end?
+# Issue 11, session 15: configs/spherical_dagger.yaml with the escape teacher (bc_teacher: escape = the full
+# planner, but where its 45-degree corridor is blocked -- late for the detour, a state only a student reaches --
+# the plan of a corridor that may move 2 cells (2 m) sideways per 1 m slice, 63 degrees). spherical_dagger's
+# students fly the dead end's cup at 45 degrees at most (|azimuth| 0.25, the slope of the full teacher's corridor,
+# so of its labels) from x ~ 33 m and hit the rim; PPO alone in this action escapes it by climbing at 90 degrees
+# late. The offset action could not fly the escape labels (session 14); the spherical one can.
 seed: 1
 total_steps: 13_000_000   # agent steps: the goal's budget (2x the thesis's 6.5 M; 130 M simulation steps)
 scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
@@ -28,10 +30,10 @@ checkpoint_every: 50
 eval_every: 100
 eval_episodes: 16
 bc_coef: 2.0              # distillation weight at the start ...
-bc_coef_final: 0.0        # ... annealed linearly to 0: PPO alone at the end
+bc_coef_final: 0.5        # ... annealed linearly to this over the run (PPO takes over, the teacher stays an anchor)
 bc_anneal_fraction: 1.0
 bc_labels: 512            # planner labels per update (of 16,384 samples), 2 envs per rollout step
 bc_label_floor: 0.1       # envs are picked with probability ~ 0.1 + their max LiDAR closeness
-bc_teacher: full          # the evaluation planner as the teacher
+bc_teacher: escape        # the full planner, 63-degree corridors where the 45-degree one is blocked
 bc_buffer: 32768          # labelled samples kept from earlier updates (64 updates of 512)
 bc_buffer_batch: 512      # of them in every minibatch's distillation term
