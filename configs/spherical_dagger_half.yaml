@@ -1,0 +1,39 @@
+# Issue 11, session 15: configs/spherical_dagger.yaml with the distillation annealed to 0 over the first half of
+# the run (bc_coef 2 -> 0 by 6.5 M agent steps, PPO alone after). In the spherical action PPO alone found the dead
+# end's escape (a late, steep climb) in 2 of 3 seeds but flew into the vertical column in 2 of 3; the distilled
+# students (annealed to 0.5, the teacher an anchor to the end; also with the quadrant candidates or the escape
+# teacher) pass the column 100 % and the dead end 0 %. Does PPO, taking over from the teacher, keep the one and
+# find the other?
+seed: 1
+total_steps: 13_000_000   # agent steps: the goal's budget (2x the thesis's 6.5 M; 130 M simulation steps)
+scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
+env_overrides:
+  action: spherical
+  reward: {r_collision: -10000, progress_per_m: 50.0}
+num_envs: 64
+num_steps: 256
+num_epochs: 4
+num_minibatches: 8
+learning_rate: 5.0e-4
+lr_schedule: linear
+gamma: 0.995
+gae_lambda: 0.95
+clip_eps: 0.2
+vf_coef: 0.5
+ent_coef: 0.001
+max_grad_norm: 0.5
+reward_scale: 0.01
+obs_norm: nav
+share_encoder: false
+log_std_init: -0.5
+checkpoint_every: 50
+eval_every: 100
+eval_episodes: 16
+bc_coef: 2.0              # distillation weight at the start ...
+bc_coef_final: 0.0        # ... annealed linearly to 0 ...
+bc_anneal_fraction: 0.5   # ... over the first half of the run: PPO alone for the second
+bc_labels: 512            # planner labels per update (of 16,384 samples), 2 envs per rollout step
+bc_label_floor: 0.1       # envs are picked with probability ~ 0.1 + their max LiDAR closeness
+bc_teacher: full          # the evaluation planner as the teacher
+bc_buffer: 32768          # labelled samples kept from earlier updates (64 updates of 512)
+bc_buffer_batch: 512      # of them in every minibatch's distillation term
