@@ -32,9 +32,9 @@ def main() -> None:
     p.add_argument("--corners", nargs="?", const="quadrant", default=None, metavar="PRESET",
                    help="also a quadrant teacher's corner set (default preset: quadrant)")
     args = p.parse_args()
-    env = qenv.make(args.scenario)
-    params = env.default_params
     _, policy = load_policy_fn(args.policy)
+    env = qenv.make(args.scenario, **getattr(policy, "env_options", {}))  # e.g. the spherical action
+    params = env.default_params
     step, reset = jax.jit(env.step_env), jax.jit(env.reset_env)
     def teacher(preset):
         return jax.jit(lambda s: planner_action(s, params, preset))
