@@ -12,6 +12,9 @@ from quadjax.planner import TEACHERS
 
 PACKAGE_POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
+#: Other policies shipped in the package, by ``--policy`` name: "spherical", the session-15 student in the
+#: spherical waypoint action (`configs/spherical_dagger_half.yaml`, seed 1; RESULTS.md "Session 15").
+PACKAGED_POLICIES = {"spherical": PACKAGE_POLICY_DIR / "spherical"}
 
 # Thesis Table 4.1 (controller), 4.2 (standard) and 4.3 (unseen); rates as fractions, None = not reported.
 THESIS_RESULTS: dict[str, dict[str, float | None]] = {
@@ -31,12 +34,13 @@ THESIS_RESULTS: dict[str, dict[str, float | None]] = {
 #: ``--policy`` names that are not files: the baselines, the privileged upper bound ("planner", the "full"
 #: teacher) and ``planner-<preset>`` for the other distillation teachers of `quadjax.planner.TEACHERS`.
 PLANNER_PRESETS = {f"planner-{name}": name for name in TEACHERS if name != "full"}
-NAMED_POLICIES = ("zero", "controller", "reactive", "planner", *PLANNER_PRESETS)
+NAMED_POLICIES = ("zero", "controller", "reactive", "planner", *PLANNER_PRESETS, *PACKAGED_POLICIES)
 
 
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
     """Resolve ``--policy``: None (shipped default), 'zero'/'controller', 'reactive' (LiDAR heuristic,
-    `quadjax.reactive`), 'planner' (privileged, `quadjax.planner`), a run directory or a checkpoint."""
+    `quadjax.reactive`), 'planner' (privileged, `quadjax.planner`), a name of `PACKAGED_POLICIES` (another policy
+    shipped in the package), a run directory or a checkpoint."""
     if spec in ("zero", "controller"):
         return "controller (zero action)", zero_policy
     if spec == "reactive":
@@ -53,7 +57,8 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
         preset = PLANNER_PRESETS[spec]
         what = "only the spheres the scan hits" if preset == "visible" else f"teacher preset {preset!r}"
         return f"planner (privileged, {what})", make_planner_policy(TEACHERS[preset])
-    path = DEFAULT_POLICY if spec is None else Path(spec)
+    packaged = spec in PACKAGED_POLICIES and not Path(spec).exists()  # a local directory of that name wins
+    path = DEFAULT_POLICY if spec is None else (PACKAGED_POLICIES[spec] if packaged else Path(spec))
     if not path.exists():
         if spec is None:
             raise FileNotFoundError(
@@ -65,7 +70,7 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
     from quadjax.checkpoint import load_policy
 
     loaded = load_policy(path)
-    name = "shipped default" if spec is None else str(spec)
+    name = "shipped default" if spec is None else (f"shipped {spec}" if packaged else str(spec))
     fn = loaded.deterministic_policy_fn()
     # What the policy observes beyond the thesis's scan (its LiDAR history): every evaluation env needs it.
     from quadjax.env import observation_options

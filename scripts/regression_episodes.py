@@ -17,6 +17,7 @@ import numpy as np
 CASES = (  # (name, scenario, policy: None = shipped, "zero" = the controller alone, episodes, seed)
     ("controller_beginner", "beginner_off_path", "zero", 4, 7),
     ("shipped_expert", "expert", None, 4, 11),
+    ("spherical_expert", "expert", "spherical", 2, 11),  # added in session 15 (the packaged spherical student)
 )
 KEYS = ("success", "collision", "progression", "ape_m", "episode_return", "sim_steps")
 
@@ -28,8 +29,8 @@ def outcomes() -> dict:
 
     out = {}
     for name, scenario, policy_arg, episodes, seed in CASES:
-        env = qenv.make(scenario)
         _, policy = load_policy_fn(policy_arg)
+        env = qenv.make(scenario, **getattr(policy, "env_options", {}))  # e.g. the spherical action
         res = make_episode_runner(env, policy, episodes)(jax.random.PRNGKey(seed), env.default_params)
         out[name] = {k: np.asarray(res[k], np.float64).tolist() for k in KEYS}
     return out

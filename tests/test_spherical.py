@@ -230,3 +230,13 @@ def test_progress_counts_as_success_only_near_the_path(sph):
         _, _, _, term, _, info = step(jax.random.PRNGKey(1), s, jnp.array([0.0, 0.0, -1.0]), params)
         outcome[off] = (bool(info["success"]), bool(term))
     assert outcome == {5.0: (True, True), 30.0: (False, False)}, outcome
+
+
+def test_the_packaged_spherical_student_loads_by_name():
+    """`evaluate.py --policy spherical`: the student shipped in quadjax/policies/spherical (session 15), a 3-output
+    actor whose env options (the spherical action) travel with it; its fixed episodes are in test_regression."""
+    from quadjax.policy import NAMED_POLICIES, load_policy_fn
+
+    name, policy = load_policy_fn("spherical")
+    assert name == "shipped spherical" and "spherical" in NAMED_POLICIES
+    assert policy.env_options == {"action": "spherical"}
