@@ -149,3 +149,20 @@
   steps: 13 M
   seeds:
     1: [results/issue11/s14/pkescshells1_sub_s12345.json, results/issue11/s14/pkescshells1_sub_s31337.json]
+"spherical action: dagger_clutter_13m's distillation, annealed to 0.5 (s15 sphd)":
+  config: configs/spherical_dagger.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s15/sphd1_all_s12345.json, results/issue11/s15/sphd1_all_s31337.json]
+    2: [results/issue11/s15/sphd2_all_s12345.json, results/issue11/s15/sphd2_all_s31337.json]
+"spherical action: the escape teacher (s15 sphde)":
+  config: configs/spherical_dagger_escape.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s15/sphde1_all_s12345.json]
+"spherical action: distillation annealed to 0 over the first half (s15 sphdh; packaged as --policy spherical)":
+  config: configs/spherical_dagger_half.yaml
+  steps: 13 M
+  seeds:
+    1: [results/issue11/s15/sphdh1_all_s12345.json, results/issue11/s15/sphdh1_all_s31337.json]
+    2: [results/issue11/s15/sphdh2_all_s12345.json, results/issue11/s15/sphdh2_all_s31337.json]
