@@ -149,6 +149,14 @@ class OffsetAction:
         return apply_action(path, ref, u_path, u_follow, action, params.lookahead_m, params.action_scale_m)
 
     @staticmethod
+    def physical(params) -> tuple[tuple[float, ...], tuple[float, ...], str, str]:
+        """What the action means in physical units, for export: ``action * scale + shift``, its name and doc."""
+        scale = float(params.action_scale_m)
+        return ((scale, scale), (0.0, 0.0), "offset_m",
+                "lateral offset [m] of the waypoint at the lookahead point along the path's normal n and binormal b "
+                "there (eq 3.26-3.27): action * action_scale_m")
+
+    @staticmethod
     def toward(path: qpath.Path, u_path: jax.Array, position: jax.Array, offset: jax.Array, params) -> jax.Array:
         """The action whose waypoint is the lookahead point displaced by the world-frame ``offset`` (..., 3): eq
         3.27 inverted, (offset . n, offset . b) / scale at the lookahead point, clipped to [-1, 1] (a teacher's

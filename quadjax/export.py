@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from quadjax.spaces import ACTION_SPACE, NAV_FIELDS, OBSERVATION_SPACE
+from quadjax.spaces import NAV_FIELDS, OBSERVATION_SPACE
 
 FORMATS = ("onnx", "numpy")
 EXPORT_ACTIVATIONS = ("tanh", "relu", "elu")  # what both the ONNX graph and the NumPy reference implement
@@ -43,9 +43,9 @@ NAV_DOC = ("navigation vector (thesis eq 3.28-3.29), raw (the graph normalises i
            + ", ".join(f"{name} ({n})" for name, n in NAV_FIELDS)
            + "; attitude (roll, pitch, yaw) / pi, unit vectors n and b of the path at the lookahead point in the "
              "body frame, vector to the lookahead point in the body frame [m]")
-ACTION_DOC = "deterministic action (c_n, c_b) / action_scale_m in [-1, 1] (the Gaussian's mean, clipped)"
-OFFSET_DOC = ("lateral offset [m] of the waypoint at the lookahead point along the path's normal n and binormal b "
-              "there (eq 3.26-3.27): action * action_scale_m")
+ACTION_DOC = ("deterministic action in [-1, 1] (the Gaussian's mean, clipped): (c_n, c_b) / action_scale_m for the "
+              "thesis's offset action; (azimuth / pi, elevation / (pi / 2), 2 radius / waypoint_radius_m - 1) for "
+              "the spherical one")
 
 
 class ExportError(ValueError):
@@ -68,9 +68,13 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         if config.env_overrides.get(option, off) != off:
             raise ExportError(f"{source}: a policy with a LiDAR {what} ({option} = {config.env_overrides.get(option)}) "
                               "cannot be exported (only the thesis's one scan)")
-    if config.env_overrides.get("action", "offset") != "offset":
-        raise ExportError(f"{source}: a policy with the {config.env_overrides.get('action')!r} action cannot be "
-                          "exported (only the thesis's waypoint offset)")
+    from quadjax.registry import ACTIONS, resolve
+
+    kind_name = config.env_overrides.get("action", "offset")
+    kind = resolve(ACTIONS, kind_name, "action")
+    if not hasattr(kind, "physical"):
+        raise ExportError(f"{source}: a policy with the {kind_name!r} action cannot be exported (its action kind "
+                          "does not declare `physical`, what its action means in physical units)")
     if config.activation not in EXPORT_ACTIVATIONS:
         raise ExportError(f"{source}: activation {config.activation!r} cannot be exported "
                           f"(one of {EXPORT_ACTIVATIONS})")
@@ -101,6 +105,7 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         # the same float32 arithmetic as quadjax.normalization.normalize_obs: sqrt(var + 1e-8)
         arrays[f"{key}_std"] = np.sqrt(np.asarray(loaded.obs_norm.var[key], np.float32) + np.float32(1e-8))
     env_params = make_env(config).default_params
+    scale, shift, physical_name, physical_doc = kind.physical(env_params)
     meta = {
         "source": str(source),  # as given on the command line ("default": the shipped policy)
         "conv_layers": conv_layers,
@@ -116,7 +121,12 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         "lidar_range_m": float(env_params.lidar_range_m),
         "lidar_shape": list(OBSERVATION_SPACE["lidar"].shape),
         "nav_dim": OBSERVATION_SPACE["nav"].shape[0],
-        "action_dim": ACTION_SPACE.shape[0],
+        "action_dim": kind.dim,
+        "action": kind_name,  # the action kind (quadjax.registry.ACTIONS)
+        "physical_name": physical_name,  # the second output: action * physical_scale + physical_shift
+        "physical_scale": list(scale),
+        "physical_shift": list(shift),
+        "physical_doc": physical_doc,
     }
     return arrays, meta
 
@@ -135,7 +145,9 @@ def write_numpy(arrays: dict[str, np.ndarray], meta: dict[str, Any], out_dir: st
 
 def build_onnx(arrays: dict[str, np.ndarray], meta: dict[str, Any]):
     """The actor as an ``onnx.ModelProto``: inputs ``lidar`` (N, rows, cols), ``nav`` (N, 12); outputs
-    ``action`` (N, 2) in [-1, 1] and ``offset_m`` (N, 2) [m]. Node for node `quadjax.numpy_policy.act`."""
+    ``action`` (N, action dim) in [-1, 1] and its physical meaning (the offset action: ``offset_m`` (N, 2) [m];
+    the spherical one: ``waypoint`` (N, 3), azimuth, elevation [rad], radius [m]). Node for node
+    `quadjax.numpy_policy.act`."""
     import onnx
     from onnx import TensorProto, helper, numpy_helper
 
@@ -203,7 +215,11 @@ def build_onnx(arrays: dict[str, np.ndarray], meta: dict[str, Any]):
     mean = node("Add", [node("MatMul", [x, "head_kernel"], "head_matmul"), "head_bias"], "action_mean")
     action = node("Clip", [mean, const("action_lo", np.float32(-1.0)), const("action_hi", np.float32(1.0))],
                   "action")
-    node("Mul", [action, const("action_scale_m", np.float32(meta["action_scale_m"]))], "offset_m")
+    name = meta["physical_name"]
+    scaled = node("Mul", [action, const("physical_scale", np.asarray(meta["physical_scale"], np.float32))],
+                  name if not any(meta["physical_shift"]) else "action_scaled")
+    if any(meta["physical_shift"]):
+        node("Add", [scaled, const("physical_shift", np.asarray(meta["physical_shift"], np.float32))], name)
 
     rows, cols = meta["lidar_shape"]
     inputs = [
@@ -212,7 +228,7 @@ def build_onnx(arrays: dict[str, np.ndarray], meta: dict[str, Any]):
     ]
     outputs = [
         helper.make_tensor_value_info("action", TensorProto.FLOAT, ["N", meta["action_dim"]], ACTION_DOC),
-        helper.make_tensor_value_info("offset_m", TensorProto.FLOAT, ["N", meta["action_dim"]], OFFSET_DOC),
+        helper.make_tensor_value_info(name, TensorProto.FLOAT, ["N", meta["action_dim"]], meta["physical_doc"]),
     ]
     graph = helper.make_graph(nodes, "quadjax_actor", inputs, outputs, inits,
                               doc_string="quadjax deterministic actor (thesis 3.3.3); see docs/deployment.md")

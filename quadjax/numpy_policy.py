@@ -17,7 +17,9 @@ Inputs (batch N first; see ``docs/deployment.md`` for how a flight computer comp
 
 Outputs: ``action`` (N, 2) in [-1, 1], the deterministic policy (the Gaussian's mean, clipped), and
 ``offset_m`` = action * action_scale_m, the lateral offset (c_n, c_b) [m] of the next waypoint along the path's
-normal and binormal at the lookahead point (eq 3.26-3.27).
+normal and binormal at the lookahead point (eq 3.26-3.27). A policy of the spherical action (thesis 5.2) gives
+``action`` (N, 3) and, in place of ``offset_m``, its waypoint (azimuth = pi a_0, elevation = pi / 2 a_1 [rad],
+radius = waypoint_radius_m (a_2 + 1) / 2 [m]); ``meta["physical_name"]`` says which.
 
 The network is the one `quadjax.networks.ActorCritic` computes for its actor: observation normalisation,
 circular-padded strided convolutions (NHWC), an optional dense layer with ReLU, concatenation with ``nav``,
@@ -70,7 +72,8 @@ def conv(x: np.ndarray, kernel: np.ndarray, bias: np.ndarray, stride: int) -> np
 
 
 def act(weights: dict, lidar: np.ndarray, nav: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(action (N, 2) in [-1, 1], offset_m (N, 2))`` for a batch of observations."""
+    """``(action (N, action dim) in [-1, 1], its physical meaning (N, action dim))`` for a batch of observations:
+    ``offset_m`` for the offset action, the spherical action's ``waypoint`` (azimuth, elevation [rad], radius [m])."""
     meta = weights["meta"]
     clip = meta["obs_clip"]
     lidar = np.asarray(lidar, np.float32)
@@ -92,4 +95,8 @@ def act(weights: dict, lidar: np.ndarray, nav: np.ndarray) -> tuple[np.ndarray, 
     for i in range(meta["mlp_layers"]):
         x = act_fn(x @ weights[f"mlp_{i}_kernel"] + weights[f"mlp_{i}_bias"])
     action = np.clip(x @ weights["head_kernel"] + weights["head_bias"], -1.0, 1.0).astype(np.float32)
-    return action, (action * np.float32(meta["action_scale_m"])).astype(np.float32)
+    # the action's physical meaning (offset_m, or the spherical waypoint); older exports: the offset's scale
+    scale = np.asarray(meta.get("physical_scale", [meta["action_scale_m"]] * action.shape[-1]), np.float32)
+    shift = np.asarray(meta.get("physical_shift", [0.0] * action.shape[-1]), np.float32)
+    physical = action * scale
+    return action, (physical + shift if np.any(shift) else physical).astype(np.float32)

@@ -114,6 +114,15 @@ class SphericalAction:
         return apply_action(path, u_path, position, action, params.waypoint_radius_m)
 
     @staticmethod
+    def physical(params) -> tuple[tuple[float, ...], tuple[float, ...], str, str]:
+        """What the action means in physical units, for export: ``action * scale + shift``, its name and doc."""
+        half = 0.5 * float(params.waypoint_radius_m)
+        return ((float(jnp.pi), 0.5 * float(jnp.pi), half), (0.0, 0.0, half), "waypoint",
+                "waypoint around the quadcopter (thesis 5.2): azimuth [rad] about the path tangent t (0 ahead, +-pi "
+                "back), elevation [rad] toward v, radius [m], in the path's lateral frame at the closest point "
+                "(t, h = unit(z x t), v = t x h); the controller flies the straight segment to it")
+
+    @staticmethod
     def toward(path: qpath.Path, u_path: jax.Array, position: jax.Array, offset: jax.Array, params) -> jax.Array:
         """The action toward the lookahead point displaced by the world-frame ``offset`` (3,) (the offset
         action's waypoint, eq 3.27, here reached in a straight line: a teacher's label, `quadjax.planner`)."""

@@ -102,6 +102,30 @@ def test_shipped_policy_exports_match_jax(recorded_obs, tmp_path):
     assert float(meta["action_scale_m"]) == 10.0 and meta["lidar_shape"] == "[15, 15]"
 
 
+def test_spherical_policy_exports_its_waypoint(recorded_obs, tmp_path):
+    """The packaged spherical student (`--policy spherical`): ``action`` (N, 3) and, in place of ``offset_m``, the
+    ``waypoint`` (azimuth pi a_0, elevation pi / 2 a_1 [rad], radius 5 m (a_2 + 1) / 2), in ONNX and NumPy alike.
+    Its observations are the thesis's, so the offset policy's recorded ones serve."""
+    from quadjax.policy import PACKAGED_POLICIES
+
+    source = PACKAGED_POLICIES["spherical"]
+    reference = _jax_actions(source, recorded_obs)
+    assert reference.shape == (320, 3) and np.abs(reference).max() > 0.05
+    want = reference * np.array([np.pi, np.pi / 2, 2.5], np.float32) + np.array([0.0, 0.0, 2.5], np.float32)
+    onnx_file = tmp_path / "spherical.onnx"
+    assert qexport.main([str(source), "--format", "onnx", "--out", str(onnx_file)]) == 0
+    session = ort.InferenceSession(str(onnx_file))
+    assert [o.name for o in session.get_outputs()] == ["action", "waypoint"]
+    action, waypoint = session.run(None, {"lidar": recorded_obs["lidar"], "nav": recorded_obs["nav"]})
+    assert np.abs(action - reference).max() <= ATOL and np.abs(waypoint - want).max() <= 4 * ATOL
+    assert session.get_modelmeta().custom_metadata_map["action"] == '"spherical"'
+    assert qexport.main([str(source), "--format", "numpy", "--out", str(tmp_path / "np")]) == 0
+    forward = _numpy_module(tmp_path / "np")
+    action_np, waypoint_np = forward.act(forward.load(str(tmp_path / "np" / qexport.NUMPY_WEIGHTS_FILE)),
+                                         recorded_obs["lidar"], recorded_obs["nav"])
+    assert np.abs(action_np - reference).max() <= ATOL and np.abs(waypoint_np - want).max() <= 4 * ATOL
+
+
 def test_fresh_smoke_run_exports_match_jax(smoke_run, recorded_obs, tmp_path):
     _check_exports(smoke_run, recorded_obs, tmp_path)
 
