@@ -87,8 +87,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=None,
         help="RUN_DIR, checkpoint file, 'zero'/'controller' (the controller alone), 'reactive' (LiDAR heuristic), "
         "'planner' (privileged upper bound), 'planner-visible' (the planner around only the spheres the scan "
-        "hits), 'planner-far' or 'planner-local' (the other teacher presets), 'spherical' (the shipped student in "
-        "the spherical waypoint action); default: the shipped policy",
+        "hits), 'planner-far' or 'planner-local' (the other teacher presets), 'offset' (the shipped student in the "
+        "thesis's waypoint-offset action); default: the shipped policy ('spherical')",
     )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--novel-worlds", type=int, default=100,

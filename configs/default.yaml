@@ -1,19 +1,20 @@
 # What `python train.py` runs with no arguments: the recipe of the policy shipped in quadjax/policies/default
-# (issue 11, session 9: configs/dagger_clutter_13m.yaml = configs/dagger_clutter.yaml at 13 M agent steps,
-# training seed 2). configs/best.yaml's PPO recipe (reward x10 collision penalty, gamma 0.995, separate encoders)
-# plus distillation from the privileged planner (quadjax/planner.py, bc_teacher: full) on states the policy
-# itself visits (DAgger labelling inside the compiled PPO program), weight 2.0 annealed to 0.5, with DAgger's
-# aggregated dataset: the labelled samples of the last 64 updates stay in a ring in the runner state and join
-# every minibatch's distillation term (bc_buffer). The training mixture adds cup worlds (train_cups,
-# train_deep_cups) and small-sphere clutter (train_clutter) to the random and wall worlds. The actor sees only
-# the LiDAR image and the navigation vector. 13 M agent steps (130 M simulation steps, 2x the thesis's 65 M):
-# 22 min 51 s on the 2-core development machine, the test suite sharing it for the first half (RESULTS.md,
-# session 9). The thesis's own configuration is configs/thesis.yaml.
-seed: 2
+# (issue 11, session 15: configs/spherical_dagger_half.yaml, training seed 1). The thesis's further-work action
+# (a 3-D waypoint around the quadcopter, thesis 5.2, `quadjax/spherical.py`) with a progress reward, trained by
+# configs/best.yaml's PPO recipe plus distillation from the privileged planner (quadjax/planner.py, bc_teacher:
+# full; its plan labelled through the action's `toward`) on states the policy itself visits (DAgger labelling
+# inside the compiled PPO program, with DAgger's aggregated label buffer), the distillation weight annealed from
+# 2 to 0 over the first half of the run: PPO alone finishes it. Training mixture: random, wall, cup and
+# small-sphere clutter worlds. The actor sees only the LiDAR image and the navigation vector. 13 M agent steps
+# (130 M simulation steps, 2x the thesis's 65 M): 28 min on the 2-core development machine while another
+# training shared it (RESULTS.md, session 15). The previous default (the offset action, shipped as
+# quadjax/policies/offset) is configs/dagger_clutter_13m.yaml; the thesis's own configuration configs/thesis.yaml.
+seed: 1
 total_steps: 13_000_000   # agent steps: the goal's budget (2x the thesis's 6.5 M; 130 M simulation steps)
 scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
-  reward: {r_collision: -10000}
+  action: spherical
+  reward: {r_collision: -10000, progress_per_m: 50.0}
 num_envs: 64
 num_steps: 256
 num_epochs: 4
@@ -34,8 +35,8 @@ checkpoint_every: 50
 eval_every: 100
 eval_episodes: 16
 bc_coef: 2.0              # distillation weight at the start ...
-bc_coef_final: 0.5        # ... annealed linearly to this over the run (PPO takes over, the teacher stays an anchor)
-bc_anneal_fraction: 1.0
+bc_coef_final: 0.0        # ... annealed linearly to 0 ...
+bc_anneal_fraction: 0.5   # ... over the first half of the run: PPO alone for the second
 bc_labels: 512            # planner labels per update (of 16,384 samples), 2 envs per rollout step
 bc_label_floor: 0.1       # envs are picked with probability ~ 0.1 + their max LiDAR closeness
 bc_teacher: full          # the evaluation planner as the teacher

@@ -12,9 +12,11 @@ from quadjax.planner import TEACHERS
 
 PACKAGE_POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
-#: Other policies shipped in the package, by ``--policy`` name: "spherical", the session-15 student in the
-#: spherical waypoint action (`configs/spherical_dagger_half.yaml`, seed 1; RESULTS.md "Session 15").
-PACKAGED_POLICIES = {"spherical": PACKAGE_POLICY_DIR / "spherical"}
+#: Policies shipped in the package, by ``--policy`` name: "spherical", the default (issue 11's session-15 student in
+#: the spherical waypoint action, `configs/default.yaml` = `configs/spherical_dagger_half.yaml`, seed 1), and
+#: "offset", the default of sessions 9-14 in the thesis's waypoint-offset action (`configs/dagger_clutter_13m.yaml`,
+#: seed 2; RESULTS.md).
+PACKAGED_POLICIES = {"spherical": DEFAULT_POLICY, "offset": PACKAGE_POLICY_DIR / "offset"}
 
 # Thesis Table 4.1 (controller), 4.2 (standard) and 4.3 (unseen); rates as fractions, None = not reported.
 THESIS_RESULTS: dict[str, dict[str, float | None]] = {

@@ -16,8 +16,8 @@ import numpy as np
 
 CASES = (  # (name, scenario, policy: None = shipped, "zero" = the controller alone, episodes, seed)
     ("controller_beginner", "beginner_off_path", "zero", 4, 7),
-    ("shipped_expert", "expert", None, 4, 11),
-    ("spherical_expert", "expert", "spherical", 2, 11),  # added in session 15 (the packaged spherical student)
+    ("shipped_expert", "expert", None, 4, 11),  # the spherical student since session 15 (re-recorded then)
+    ("offset_expert", "expert", "offset", 4, 11),  # the default of sessions 9-14: shipped_expert's old numbers
 )
 KEYS = ("success", "collision", "progression", "ape_m", "episode_return", "sim_steps")
 

@@ -25,21 +25,22 @@ from quadjax import ppo
 from quadjax import scenarios as qscen
 from quadjax.config import load_yaml
 from quadjax.normalization import obs_norm_init
-from quadjax.policy import DEFAULT_POLICY
+from quadjax.policy import DEFAULT_POLICY, PACKAGED_POLICIES
 from quadjax.tensorboard import TensorBoardLogger, read_scalars
 from quadjax.training import read_metrics
 
+OFFSET_POLICY = PACKAGED_POLICIES["offset"]  # the thesis's action: the exports' offset_m output
 ATOL = 1e-5
 
 
 @pytest.fixture(scope="module")
 def recorded_obs():
-    """320 observations of 8 episodes flown by the shipped policy (the first 160 agent steps, every fourth kept)
+    """320 observations of 8 episodes flown by the packaged offset policy (the first 160 agent steps, every fourth kept)
     in a world with spheres close to the start of the path, so that the LiDAR sees them in most."""
     spec = qscen.fixed_spec([[0, 0, 0], [50, 0.1, 0], [100, 0, 0]], [[9, 2, 0], [15, -3, 2], [22, 1, -3]],
                             [2.0, 3.0, 2.5], start_noise_m=3.0, name="export test world")
     env = qenv.make(spec)
-    loaded = ckpt.load_policy(DEFAULT_POLICY)
+    loaded = ckpt.load_policy(OFFSET_POLICY)
     apply = ppo.make_policy_apply(loaded.config)
     params = env.default_params
     step = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))
@@ -95,25 +96,23 @@ def _check_exports(source, obs, tmp_path, scale_m=10.0):
     return session
 
 
-def test_shipped_policy_exports_match_jax(recorded_obs, tmp_path):
-    session = _check_exports(DEFAULT_POLICY, recorded_obs, tmp_path)
+def test_offset_policy_exports_match_jax(recorded_obs, tmp_path):
+    session = _check_exports(OFFSET_POLICY, recorded_obs, tmp_path)
     # the documented interface travels with the model
     meta = session.get_modelmeta().custom_metadata_map
     assert float(meta["action_scale_m"]) == 10.0 and meta["lidar_shape"] == "[15, 15]"
 
 
-def test_spherical_policy_exports_its_waypoint(recorded_obs, tmp_path):
-    """The packaged spherical student (`--policy spherical`): ``action`` (N, 3) and, in place of ``offset_m``, the
+def test_shipped_spherical_policy_exports_its_waypoint(recorded_obs, tmp_path):
+    """The shipped (spherical) student, `export default`: ``action`` (N, 3) and, in place of ``offset_m``, the
     ``waypoint`` (azimuth pi a_0, elevation pi / 2 a_1 [rad], radius 5 m (a_2 + 1) / 2), in ONNX and NumPy alike.
     Its observations are the thesis's, so the offset policy's recorded ones serve."""
-    from quadjax.policy import PACKAGED_POLICIES
-
-    source = PACKAGED_POLICIES["spherical"]
+    source = DEFAULT_POLICY
     reference = _jax_actions(source, recorded_obs)
     assert reference.shape == (320, 3) and np.abs(reference).max() > 0.05
     want = reference * np.array([np.pi, np.pi / 2, 2.5], np.float32) + np.array([0.0, 0.0, 2.5], np.float32)
     onnx_file = tmp_path / "spherical.onnx"
-    assert qexport.main([str(source), "--format", "onnx", "--out", str(onnx_file)]) == 0
+    assert qexport.main(["default", "--format", "onnx", "--out", str(onnx_file)]) == 0
     session = ort.InferenceSession(str(onnx_file))
     assert [o.name for o in session.get_outputs()] == ["action", "waypoint"]
     action, waypoint = session.run(None, {"lidar": recorded_obs["lidar"], "nav": recorded_obs["nav"]})
@@ -152,9 +151,9 @@ def test_onnx_closed_loop_matches_the_jax_policy(tmp_path):
     """The exported model flown by onnxruntime in a host loop over the simulator (as on a flight computer):
     the same states as the JAX policy, step for step, to float32 rounding."""
     onnx_file = tmp_path / "p.onnx"
-    qexport.export("default", "onnx", onnx_file)
+    qexport.export(OFFSET_POLICY, "onnx", onnx_file)
     session = ort.InferenceSession(str(onnx_file))
-    loaded = ckpt.load_policy(DEFAULT_POLICY)
+    loaded = ckpt.load_policy(OFFSET_POLICY)
     apply = jax.jit(lambda li, na: ppo.make_policy_apply(loaded.config)(loaded.params, loaded.obs_norm,
                                                                         {"lidar": li, "nav": na}))
     env = qenv.make("intermediate")

@@ -112,8 +112,8 @@ EVALUATE_SHARDED = textwrap.dedent("""
     from quadjax.policy import load_policy_fn
     assert jax.device_count() == 2, jax.devices()
     world, out = sys.argv[2], sys.argv[3]
-    env = qenv.make(qscen.load_world_file(world))
     _, policy = load_policy_fn(None)  # the shipped policy: a network under the sharded loop
+    env = qenv.make(qscen.load_world_file(world), **policy.env_options)  # in its own action (spherical)
     key = jax.random.PRNGKey(7)
     one = evaluation.make_episode_runner(env, policy, 5)(key, env.default_params)
     two = evaluation.make_episode_runner(env, policy, 5, mesh=qdev.make_mesh(2))(key, env.default_params)

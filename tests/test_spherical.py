@@ -232,11 +232,13 @@ def test_progress_counts_as_success_only_near_the_path(sph):
     assert outcome == {5.0: (True, True), 30.0: (False, False)}, outcome
 
 
-def test_the_packaged_spherical_student_loads_by_name():
-    """`evaluate.py --policy spherical`: the student shipped in quadjax/policies/spherical (session 15), a 3-output
-    actor whose env options (the spherical action) travel with it; its fixed episodes are in test_regression."""
+def test_the_packaged_students_load_by_name():
+    """`evaluate.py --policy spherical` (the default since session 15, quadjax/policies/default) and `--policy
+    offset` (the default before, quadjax/policies/offset): the env options of each travel with it; their fixed
+    episodes are in test_regression."""
     from quadjax.policy import NAMED_POLICIES, load_policy_fn
 
     name, policy = load_policy_fn("spherical")
-    assert name == "shipped spherical" and "spherical" in NAMED_POLICIES
+    assert name == "shipped spherical" and "spherical" in NAMED_POLICIES and "offset" in NAMED_POLICIES
     assert policy.env_options == {"action": "spherical"}
+    assert load_policy_fn("offset")[1].env_options == {}  # the previous default, the thesis's action

@@ -1,10 +1,9 @@
-seed: 1
+seed: 2
 total_steps: 13000000
 scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1,
   train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
-  action: spherical
-  reward: {r_collision: -10000.0, progress_per_m: 50.0}
+  reward: {r_collision: -10000}
 num_envs: 64
 num_steps: 256
 num_epochs: 4
@@ -23,15 +22,14 @@ max_grad_norm: 0.5
 normalize_advantages: true
 reward_scale: 0.01
 bc_coef: 2.0
-bc_coef_final: 0.0
-bc_anneal_fraction: 0.5
+bc_coef_final: 0.5
+bc_anneal_fraction: 1.0
 bc_labels: 512
 bc_label_floor: 0.1
 bc_buffer: 32768
 bc_buffer_batch: 512
 bc_hard_weight: 0.0
 bc_teacher: full
-bc_candidates: false
 obs_norm: nav
 obs_clip: 10.0
 encoder: cnn
