@@ -106,6 +106,9 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         arrays[f"{key}_std"] = np.sqrt(np.asarray(loaded.obs_norm.var[key], np.float32) + np.float32(1e-8))
     env_params = make_env(config).default_params
     scale, shift, physical_name, physical_doc = kind.physical(env_params)
+    if not len(scale) == len(shift) == kind.dim:
+        raise ExportError(f"{source}: the {kind_name!r} action's `physical` has {len(scale)} scales and {len(shift)} "
+                          f"shifts for a {kind.dim}-D action")
     meta = {
         "source": str(source),  # as given on the command line ("default": the shipped policy)
         "conv_layers": conv_layers,
