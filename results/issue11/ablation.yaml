@@ -160,9 +160,10 @@
   steps: 13 M
   seeds:
     1: [results/issue11/s15/sphde1_all_s12345.json]
-"spherical action: distillation annealed to 0 over the first half (s15 sphdh; packaged as --policy spherical)":
+"spherical action: distillation annealed to 0 over the first half (s15 sphdh; seed 1 shipped since s15)":
   config: configs/spherical_dagger_half.yaml
   steps: 13 M
   seeds:
     1: [results/issue11/s15/sphdh1_all_s12345.json, results/issue11/s15/sphdh1_all_s31337.json]
     2: [results/issue11/s15/sphdh2_all_s12345.json, results/issue11/s15/sphdh2_all_s31337.json]
+    3: [results/issue11/s15/sphdh3_all_s12345.json, results/issue11/s15/sphdh3_all_s31337.json]
