@@ -98,5 +98,4 @@ def act(weights: dict, lidar: np.ndarray, nav: np.ndarray) -> tuple[np.ndarray, 
     # the action's physical meaning (offset_m, or the spherical waypoint); older exports: the offset's scale
     scale = np.asarray(meta.get("physical_scale", [meta["action_scale_m"]] * action.shape[-1]), np.float32)
     shift = np.asarray(meta.get("physical_shift", [0.0] * action.shape[-1]), np.float32)
-    physical = action * scale
-    return action, (physical + shift if np.any(shift) else physical).astype(np.float32)
+    return action, (action * scale + shift).astype(np.float32)

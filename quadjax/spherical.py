@@ -47,13 +47,18 @@ def hold(position: jax.Array) -> Segment:
     return Segment(start=position, end=position)
 
 
+def _frame(path: qpath.Path, u_closest: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """(t, h, v): the path's unit tangent at the closest point and its world-anchored lateral axes."""
+    _, d1, _ = qpath.evaluate(path, u_closest)
+    t = d1 / jnp.maximum(jnp.linalg.norm(d1), 1e-9)
+    return (t, *qpath.lateral_frame(t))
+
+
 def waypoint(path: qpath.Path, u_closest: jax.Array, position: jax.Array, action: jax.Array,
              radius_m) -> jax.Array:
     """w (3,) for action a (module docstring), around ``position`` in the frame at the closest point."""
     a = jnp.clip(action, -1.0, 1.0)
-    _, d1, _ = qpath.evaluate(path, u_closest)
-    t = d1 / jnp.maximum(jnp.linalg.norm(d1), 1e-9)
-    h, v = qpath.lateral_frame(t)
+    t, h, v = _frame(path, u_closest)
     az, el = jnp.pi * a[0], 0.5 * jnp.pi * a[1]
     r = radius_m * 0.5 * (a[2] + 1.0)
     direction = jnp.cos(el) * jnp.cos(az) * t + jnp.cos(el) * jnp.sin(az) * h + jnp.sin(el) * v
@@ -83,9 +88,7 @@ def action_toward(path: qpath.Path, u_closest: jax.Array, position: jax.Array, t
     """The action (3,) whose waypoint is ``target`` (`waypoint` inverted): its direction from ``position`` in the
     frame at the closest point, the radius min(|target - position|, ``radius_m``) (a target farther away is
     flown toward at full radius)."""
-    _, d1, _ = qpath.evaluate(path, u_closest)
-    t = d1 / jnp.maximum(jnp.linalg.norm(d1), 1e-9)
-    h, v = qpath.lateral_frame(t)
+    t, h, v = _frame(path, u_closest)
     d = target - position
     dist = jnp.linalg.norm(d)
     e = d / jnp.maximum(dist, 1e-9)
