@@ -34,7 +34,8 @@ def main(argv: list[str] | None = None) -> int:
             s.add_argument("--config", default=None, help="YAML config (default: configs/default.yaml)")
             s.add_argument("--num-steps", type=int, default=None, help="rollout steps per env (default: config's)")
             s.add_argument("--scenario", default=None, help="scenario (default: config's)")
-            s.add_argument("--updates", type=int, default=2, help="timed PPO updates (after one warm-up update)")
+            s.add_argument("--updates", type=int, default=2, help="timed PPO updates per repeat (after one warm-up)")
+            s.add_argument("--repeats", type=int, default=3, help="timed repeats; the median is reported")
             s.add_argument("--num-seeds", type=int, default=1, help="seeds vmapped in one program")
             s.add_argument("--devices", type=int, default=None, help="devices the env batch is sharded over (all)")
     args = p.parse_args(argv)
@@ -53,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         res = benchmark.bench_env(args.num_envs, args.scenario, args.agent_steps, batched_reset=not args.per_env_reset)
     elif args.what == "train":
         res = benchmark.bench_train(args.num_envs, args.config, args.updates, args.num_steps, args.scenario,
-                                    num_seeds=args.num_seeds, devices=args.devices)
+                                    num_seeds=args.num_seeds, devices=args.devices, repeats=args.repeats)
     else:
         res = benchmark.bench_all()
     if args.json:

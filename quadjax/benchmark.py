@@ -1,7 +1,8 @@
 """Throughput measurements behind ``python -m quadjax.bench``: simulator, environment, full training.
 
-Each measurement compiles once, warms up, then times a fixed number of compiled iterations; compilation
-time is reported separately. Figures are steps per second of wall-clock time on the local device.
+Each measurement compiles once, warms up (the first call, excluded from the timing), then times a fixed
+number of compiled calls, ``repeats`` times, and reports the median; compilation time is reported separately.
+Figures are steps per second of wall-clock time on the device each result names.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import time
 from typing import Any
 
 import jax
+import numpy as np
 
 import quadjax.env as qenv
 from quadjax import devices as qdev
@@ -21,13 +23,16 @@ def _device() -> str:
 
 
 def _time_scan(fn, carry, repeats: int) -> tuple[float, float, Any]:
+    """(compile + first call [s], median seconds per call over ``repeats`` timed calls, carry)."""
     t0 = time.perf_counter()
-    carry = jax.block_until_ready(fn(carry))  # compile + first run
+    carry = jax.block_until_ready(fn(carry))  # compile + first run: the warm-up
     compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    times = []
     for _ in range(repeats):
+        t0 = time.perf_counter()
         carry = jax.block_until_ready(fn(carry))
-    return compile_s, (time.perf_counter() - t0) / repeats, carry
+        times.append(time.perf_counter() - t0)
+    return compile_s, float(np.median(times)), carry
 
 
 def bench_sim(num_envs: int, scenario: str = "expert", agent_steps: int = 100, repeats: int = 3, seed: int = 0):
@@ -99,6 +104,8 @@ def bench_train(
     num_seeds: int = 1,
     devices: int | None = None,
     config: Any = None,
+    repeats: int = 3,
+    untaught: bool = True,
 ) -> dict:
     """Full PPO iterations (rollout + GAE + epochs of minibatch updates) of the training program.
 
@@ -107,7 +114,10 @@ def bench_train(
     train.py calls; ``init_s`` covers building the initial runner state); after one warm-up update,
     ``updates`` updates are timed. ``num_seeds`` seeds run vmapped and the env batch is sharded over
     ``devices`` devices (default all) exactly as in train.py; ``agent_steps_per_s`` counts all seeds.
-    ``config`` (a `TrainConfig`) replaces ``config_file``.
+    ``config`` (a `TrainConfig`) replaces ``config_file``. Where the config anneals distillation to 0 (the
+    default's), the untaught update (`quadjax.ppo.Trainer.update_untaught`) is timed as well and
+    ``agent_steps_per_s`` is the whole run's (``teaching_updates`` taught updates, the rest untaught), beside
+    ``taught_agent_steps_per_s`` and ``untaught_agent_steps_per_s`` (``untaught=False``: the taught update only).
     """
     from pathlib import Path
 
@@ -130,19 +140,37 @@ def bench_train(
     t0 = time.perf_counter()
     runner = jax.block_until_ready(scaled.init())
     init_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    step = scaled.compile_updates(runner, 1)
-    compile_s = time.perf_counter() - t0
-    runner, _ = jax.block_until_ready(step(runner))  # warm-up
-    t0 = time.perf_counter()
-    for _ in range(updates):
-        runner, metrics = step(runner)
-    jax.block_until_ready(metrics)
-    dt = time.perf_counter() - t0
-    agent_steps = updates * config.batch_size * num_seeds
-    return {
-        "agent_steps_per_s": agent_steps / dt,
-        "sim_steps_per_s": agent_steps * getattr(trainer.env, "num_sim_substeps", 1) / dt,
+    def timed(teach: bool, runner):
+        """(compile [s], median s per update over ``repeats`` x ``updates`` updates after one warm-up, runner)."""
+        t0 = time.perf_counter()
+        step = scaled.compile_updates(runner, 1, teach)
+        compile_s = time.perf_counter() - t0
+        runner, _ = jax.block_until_ready(step(runner))  # warm-up, excluded
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(updates):
+                runner, metrics = step(runner)
+            jax.block_until_ready(metrics)
+            times.append((time.perf_counter() - t0) / updates)
+        return compile_s, float(np.median(times)), runner
+
+    compile_s, per_update, runner = timed(True, runner)
+    agent_steps = config.batch_size * num_seeds  # per update, all seeds
+    result = {"agent_steps_per_s": agent_steps / per_update}
+    taught, total = trainer.teaching_updates, trainer.num_updates
+    if untaught and taught is not None and 0 < taught < total:  # distillation annealed to 0: the run's second part runs without the teacher
+        _, untaught_update, _ = timed(False, runner)
+        run_s = taught * per_update + (total - taught) * untaught_update
+        result = {
+            "agent_steps_per_s": total * agent_steps / run_s,
+            "taught_agent_steps_per_s": agent_steps / per_update,
+            "untaught_agent_steps_per_s": agent_steps / untaught_update,
+            "teaching_updates": taught,
+            "num_updates": total,
+        }
+    result.update({
+        "sim_steps_per_s": result["agent_steps_per_s"] * getattr(trainer.env, "num_sim_substeps", 1),
         "num_envs": num_envs,
         "num_steps": config.num_steps,
         "scenario": config.scenario,
@@ -150,8 +178,10 @@ def bench_train(
         "init_s": init_s,
         "num_seeds": num_seeds,
         "devices": scaled.num_devices,
+        "timing": f"median of {repeats} x {updates} update(s), after one warm-up update per program",
         "device": qdev.describe(scaled.mesh),
-    }
+    })
+    return result
 
 
 def bench_all() -> dict:

@@ -5,10 +5,12 @@ advantage estimation (Schulman et al. 2016), the PPO clipped surrogate with valu
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from quadjax.config import TrainConfig
 
@@ -137,8 +139,28 @@ def distillation_sums(mean: jax.Array, label: jax.Array, mask: jax.Array,
     return jnp.sum(mask * err), jnp.sum(mask)
 
 
+def _anneal_span(config: TrainConfig) -> float:
+    return max(config.bc_anneal_fraction * config.num_updates, 1.0)
+
+
 def distillation_weight(config: TrainConfig, update: jax.Array) -> jax.Array:
     """bc_coef annealed linearly to bc_coef_final over the first bc_anneal_fraction of the updates."""
-    span = jnp.maximum(config.bc_anneal_fraction * config.num_updates, 1.0)
+    span = jnp.float32(_anneal_span(config))
     frac = jnp.clip(update.astype(jnp.float32) / span, 0.0, 1.0)
     return jnp.asarray(config.bc_coef + (config.bc_coef_final - config.bc_coef) * frac, jnp.float32)
+
+
+def teaching_updates(config: TrainConfig) -> int | None:
+    """How many updates, from the first, need the teacher: every one (None) while the distillation weight
+    stays above 0 (``bc_coef_final`` > 0), none without distillation, else the updates before the anneal
+    reaches 0.
+
+    From update ``ceil(span)`` on (span = ``bc_anneal_fraction * num_updates``) the weight of
+    `distillation_weight` is exactly 0 (the clipped fraction is exactly 1 and bc_coef - bc_coef * 1 = 0 in any
+    rounding), so the teacher's labels, the distillation term and the label ring change nothing the run
+    computes: the trainer drops them there (`quadjax.ppo.Trainer.update_untaught`)."""
+    if config.bc_coef <= 0.0 and config.bc_coef_final <= 0.0:
+        return 0
+    if config.bc_coef_final != 0.0:
+        return None
+    return math.ceil(float(np.float32(_anneal_span(config))))

@@ -38,7 +38,7 @@ from flax import struct
 from flax.training.train_state import TrainState
 
 from quadjax.config import ConfigError, TrainConfig
-from quadjax.losses import compute_gae, distillation_sums, distillation_weight, ppo_loss_terms
+from quadjax.losses import compute_gae, distillation_sums, distillation_weight, ppo_loss_terms, teaching_updates
 from quadjax.networks import ActorCritic, example_obs
 from quadjax.normalization import ObsNorm, normalize_obs, obs_norm_init, obs_norm_update
 from quadjax.spaces import ACTION_SPACE, action_space
@@ -169,8 +169,11 @@ class Trainer(NamedTuple):
     """The pieces of the training program for one config (see `make_trainer`).
 
     ``init(key, env_params=None)``, ``update(runner, env_params)`` and ``train(key, env_params=None)`` are
-    pure functions; ``run_updates(runner, n, env_params=None)`` is their jitted chunk (the ahead-of-time compiled,
-    sharded form that train.py runs is `quadjax.scaling.ScaledTrainer.compile_updates`, its one home).
+    pure functions; a run that anneals distillation to 0 (`quadjax.losses.teaching_updates`) runs ``update``
+    for its first ``teaching_updates`` updates and ``update_untaught`` (no teacher labels, distillation term or
+    label ring: the same numbers once the weight is 0) for the rest; ``run_updates(runner, n,
+    env_params=None)`` is their jitted chunk (the ahead-of-time compiled, sharded form that train.py runs is
+    `quadjax.scaling.ScaledTrainer.compile_updates`, its one home).
     Environment parameters are *arguments* of the compiled program, not constants baked into it, so one
     compiled program serves every scenario with the same array shapes (``env_params=None``: the default).
     """
@@ -184,6 +187,9 @@ class Trainer(NamedTuple):
     run_updates: Callable[..., tuple[RunnerState, Metrics]]
     train: Callable[..., tuple[RunnerState, Metrics]]
     num_updates: int
+    update_untaught: Callable[[RunnerState, Any], tuple[RunnerState, Metrics]]  # `update` without the teacher
+    teaching_updates: int | None  # updates 0 .. teaching_updates - 1 run `update`, the rest `update_untaught`
+    # (None: every update runs `update`)
 
 
 WORLD_FILE_SUFFIXES = (".json", ".yaml", ".yml")
@@ -224,10 +230,11 @@ def make_trainer(
     num_envs, num_steps = config.num_envs, config.num_steps
     batch_size, num_minibatches = config.batch_size, config.num_minibatches
     num_updates = config.num_updates
-    distill = config.bc_coef > 0.0 or config.bc_coef_final > 0.0
+    distill_run = config.bc_coef > 0.0 or config.bc_coef_final > 0.0
+    taught_updates = teaching_updates(config)  # None: every update is taught
     teacher = planner_teacher(config.bc_teacher, config.bc_candidates) if teacher is None else teacher
     labels_per_step = config.bc_envs_per_step
-    use_buffer = distill and config.bc_buffer > 0
+    buffer_run = distill_run and config.bc_buffer > 0
 
     if config.lr_schedule == "linear":
         schedule = optax.linear_schedule(
@@ -263,7 +270,7 @@ def make_trainer(
         obs, env_state = batch_reset(jax.random.split(k_env, num_envs), env_params)
         obs_norm = obs_norm_update(obs_norm_init({k: v.shape[1:] for k, v in obs.items()}), obs)
         buffer = None
-        if use_buffer:
+        if buffer_run:
             size = config.bc_buffer
             # the teacher's label shape: (action_dim,), or (K, action_dim) for a teacher of candidate labels
             label_shape = check_labels(jax.eval_shape(teacher, jax.tree.map(lambda x: x[:1], env_state),
@@ -276,8 +283,16 @@ def make_trainer(
         return RunnerState(train_state, env_state, obs, obs_norm, key, jnp.zeros((), jnp.int32), buffer)
 
     # -----------------------------------------------------------------------------------------------------
-    def update(runner: RunnerState, env_params: Any) -> tuple[RunnerState, Metrics]:
-        """One PPO iteration: rollout, GAE, epochs of minibatch updates."""
+    def update(runner: RunnerState, env_params: Any, teach: bool = True) -> tuple[RunnerState, Metrics]:
+        """One PPO iteration: rollout, GAE, epochs of minibatch updates.
+
+        ``teach=False`` (static; `Trainer.update_untaught`) leaves out the teacher's work in a run that distils:
+        the rollout asks for no labels, the loss has no distillation term, the label ring stays as it is. Once
+        the distillation weight is exactly 0 (from update `Trainer.teaching_updates` on) that is what the
+        taught update computes, for less work; the keys are used alike (the labelled envs are drawn from a
+        key folded off the step's)."""
+        distill = distill_run and teach
+        use_buffer = buffer_run and teach
         train_state = runner.train_state
         key, k_rollout, k_epochs = jax.random.split(runner.key, 3)
 
@@ -366,7 +381,7 @@ def make_trainer(
 
         def minibatch_step(train_state: TrainState, xs):
             mb, replay_key = xs
-            replay = replay_batch(replay_key) if use_buffer else None
+            replay = replay_batch(replay_key) if use_buffer else None  # replay_key unused untaught
             grads, (terms, bc) = jax.grad(loss_fn, has_aux=True)(train_state.params, mb, replay)
             grad_norm = optax.tree.norm(grads)
             return train_state.apply_gradients(grads=grads), (terms, grad_norm, bc)
@@ -376,7 +391,7 @@ def make_trainer(
         flat = jax.tree.map(lambda x: x.reshape((batch_size, *x.shape[2:])), flat)
 
         def epoch(train_state: TrainState, epoch_key):
-            if use_buffer:
+            if buffer_run:  # the same split with or without the teacher's work
                 epoch_key, k_replay = jax.random.split(epoch_key)
                 replay_keys = jax.random.split(k_replay, num_minibatches)
             else:  # exactly the key use of a run without the buffer
@@ -397,6 +412,8 @@ def make_trainer(
         metrics.update({f"loss_{k}": jnp.mean(v) for k, v in terms._asdict().items()})
         if distill:
             metrics.update(loss_bc=jnp.mean(bc_loss), bc_weight=bc_weight)
+        elif distill_run:  # untaught: the weight is 0 and the distillation loss is not computed
+            metrics.update(loss_bc=jnp.float32(jnp.nan), bc_weight=jnp.float32(0.0))
         residual_var = jnp.var(targets - traj.value)
         metrics.update(
             reward_mean=jnp.mean(traj.reward),
@@ -416,25 +433,46 @@ def make_trainer(
                 label=buffer.label.at[slots].set(new_labels),
                 count=buffer.count + new_labels.shape[0],
             )
+        if buffer_run:
             metrics.update(bc_buffer_fill=jnp.minimum(buffer.count, config.bc_buffer).astype(jnp.float32))
         runner = RunnerState(train_state, env_state, obs, obs_norm, key, runner.update + 1, buffer)
         return runner, metrics
 
     # -----------------------------------------------------------------------------------------------------
-    @partial(jax.jit, static_argnums=2)
-    def _run_updates(runner: RunnerState, env_params: Any, n: int) -> tuple[RunnerState, Metrics]:
-        return jax.lax.scan(lambda r, _: update(r, env_params), runner, None, length=n)
+    update_untaught = partial(update, teach=False)
+
+    @partial(jax.jit, static_argnums=(2, 3))
+    def _run_updates(runner: RunnerState, env_params: Any, n: int, teach: bool) -> tuple[RunnerState, Metrics]:
+        return jax.lax.scan(lambda r, _: update(r, env_params, teach), runner, None, length=n)
 
     def run_updates(runner: RunnerState, n: int, env_params: Any = None) -> tuple[RunnerState, Metrics]:
-        """``n`` updates in one compiled call; metrics are stacked arrays of shape (n,)."""
-        return _run_updates(runner, default_env_params if env_params is None else env_params, n)
+        """``n`` updates in one compiled call (two where they straddle `teaching_updates`); metrics are stacked
+        arrays of shape (n,)."""
+        env_params = default_env_params if env_params is None else env_params
+        done = int(jax.device_get(runner.update).reshape(-1)[0])
+        taught = n if taught_updates is None else min(n, max(taught_updates - done, 0))
+        parts = [(m, t) for m, t in ((taught, True), (n - taught, False)) if m > 0]
+        metrics = []
+        for m, t in parts:
+            runner, part = _run_updates(runner, env_params, m, t)
+            metrics.append(part)
+        return runner, jax.tree.map(lambda *xs: jnp.concatenate(xs), *metrics) if len(metrics) > 1 else metrics[0]
 
     def train(key: jax.Array, env_params: Any = None) -> tuple[RunnerState, Metrics]:
-        """The whole run, pure in ``key`` (jit/vmap it); metrics have shape (num_updates,)."""
+        """The whole run, pure in ``key`` (jit/vmap it); metrics have shape (num_updates,). The updates after
+        `teaching_updates` are untaught (the same numbers, less work)."""
         env_params = default_env_params if env_params is None else env_params
-        return jax.lax.scan(lambda r, _: update(r, env_params), init(key, env_params), None, length=num_updates)
+        runner = init(key, env_params)
+        taught = num_updates if taught_updates is None else min(taught_updates, num_updates)
+        phases = [(m, t) for m, t in ((taught, True), (num_updates - taught, False)) if m > 0]
+        metrics = []
+        for m, t in phases:
+            runner, part = jax.lax.scan(lambda r, _, t=t: update(r, env_params, t), runner, None, length=m)
+            metrics.append(part)
+        return runner, jax.tree.map(lambda *xs: jnp.concatenate(xs), *metrics) if len(metrics) > 1 else metrics[0]
 
-    return Trainer(config, env, default_env_params, network, init, update, run_updates, train, num_updates)
+    return Trainer(config, env, default_env_params, network, init, update, run_updates, train, num_updates,
+                   update_untaught, taught_updates)
 
 
 def make_train(config: TrainConfig, env: Any = None) -> Callable[[jax.Array], tuple[RunnerState, Metrics]]:

@@ -35,7 +35,8 @@ __all__ = ["AXIS", "ScaledTrainer", "check_divisible", "initialize_distributed",
 class ScaledTrainer:
     """`quadjax.ppo.Trainer` run for ``num_seeds`` seeds (vmapped when > 1) on a device mesh.
 
-    ``init()`` builds the (sharded) runner state; ``compile_updates(runner, n)`` compiles ``n`` updates as
+    ``init()`` builds the (sharded) runner state; ``compile_updates(runner, n, teach=True)`` compiles ``n``
+    updates (``teach=False``: `Trainer.update_untaught`, for the updates after `Trainer.teaching_updates`) as
     one program ``fn(runner, env_params=None) -> (runner, metrics)`` (default: the trainer's environment
     parameters); metrics then have shape ``(num_seeds, n)`` (``(n,)`` for one seed). With one seed the runner
     state is exactly `Trainer`'s (checkpoints interchange).
@@ -98,8 +99,8 @@ class ScaledTrainer:
         """Place a host runner state (e.g. restored from checkpoints) on the mesh."""
         return jax.tree.map(put, runner, self.sharding)
 
-    def compile_updates(self, runner: ppo.RunnerState, n: int) -> Callable:
-        update = self.trainer.update
+    def compile_updates(self, runner: ppo.RunnerState, n: int, teach: bool = True) -> Callable:
+        update = self.trainer.update if teach else self.trainer.update_untaught
 
         def run(r, env_params):
             return jax.lax.scan(lambda c, _: update(c, env_params), r, None, length=n)

@@ -189,6 +189,17 @@ def seeds_in(run_dir: Path) -> list[int]:
     return sorted(int(p.name[5:]) for p in Path(run_dir).glob("seed_*") if p.name[5:].isdigit())
 
 
+def next_chunk_of(done: int, chunk: int, num_updates: int, teaching_updates: int | None) -> tuple[int, bool]:
+    """The next compiled call after ``done`` updates: how many updates (at most ``chunk``) and whether they need
+    the teacher. A call never straddles ``teaching_updates`` (`quadjax.ppo.Trainer.teaching_updates`): after
+    it the untaught program runs, the same numbers for less work."""
+    n = min(chunk, num_updates - done)
+    if teaching_updates is None:
+        return n, True
+    teach = done < teaching_updates
+    return (min(n, teaching_updates - done) if teach else n), teach
+
+
 def train(config: TrainConfig, run_dir: Path, resume: bool = False, *, num_seeds: int | None = None,
           devices: int | None = None, callbacks: Callbacks | None = None) -> int:
     """Run (or resume) a training run in ``run_dir``; returns the exit status (0 done, 130 stopped by a signal).
@@ -283,14 +294,18 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False, *, num_seeds
         wall = 0.0
         done = 0
     chunk = config.updates_per_chunk
-    compiled: dict[int, object] = {}
+    compiled: dict[tuple[int, bool], object] = {}
 
-    def step_fn(n: int):
-        if n not in compiled:
+    def next_chunk(done: int) -> tuple[int, bool]:
+        return next_chunk_of(done, chunk, trainer.num_updates, trainer.teaching_updates)
+
+    def step_fn(n: int, teach: bool):
+        if (n, teach) not in compiled:
             c0 = time.perf_counter()
-            compiled[n] = scaled.compile_updates(runner, n)
-            log(f"compiled {n} update(s) per call in {time.perf_counter() - c0:.1f} s")
-        return compiled[n]
+            compiled[n, teach] = scaled.compile_updates(runner, n, teach)
+            what = "" if teach or not trainer.teaching_updates else " without the teacher (its weight is 0 now)"
+            log(f"compiled {n} update(s) per call{what} in {time.perf_counter() - c0:.1f} s")
+        return compiled[n, teach]
 
     progress = cb.on_progress if cb.on_progress is not None else Progress(trainer.num_updates, total_batch)
     last_saved = done
@@ -311,11 +326,11 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False, *, num_seeds
     try:
         with StopFlag() as stop:
             if done < trainer.num_updates:
-                step_fn(min(chunk, trainer.num_updates - done))
+                step_fn(*next_chunk(done))
             log(f"setup took {time.perf_counter() - t0:.1f} s")
             while done < trainer.num_updates and not stop.agreed():
-                n = min(chunk, trainer.num_updates - done)
-                fn = step_fn(n)
+                n, teach = next_chunk(done)
+                fn = step_fn(n, teach)
                 c0 = time.perf_counter()
                 runner, metrics = fn(runner)
                 metrics = scaling.to_host(metrics)

@@ -60,7 +60,8 @@ def main() -> None:
                  "device": benchmark._device(), "repeats": a.repeats}
 
     def update_s(**changes) -> float:
-        run = benchmark.bench_train(n, config=config.replace(**changes), updates=a.repeats)
+        # the taught update (with distillation), whatever the run's schedule does after its anneal
+        run = benchmark.bench_train(n, config=config.replace(**changes), updates=a.repeats, untaught=False)
         return per_update / run["agent_steps_per_s"]
 
     t4 = update_s()

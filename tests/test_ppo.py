@@ -478,3 +478,50 @@ def test_aggregated_label_buffer_keeps_earlier_labels_paired_with_their_observat
     assert jax.eval_shape(plain.init, ppo.seed_key(0)).bc_buffer is None
     with pytest.raises(ConfigError, match="bc_buffer"):
         TrainConfig(**base, bc_buffer=8).validate()
+
+
+def test_untaught_updates_after_the_anneal_reach_the_numbers_of_the_taught_ones():
+    """Distillation annealed to 0 over the first half: from update ceil(span) on the weight is exactly 0, and
+    `Trainer.train` runs the rest without the teacher's labels, distillation term and label ring
+    (`Trainer.update_untaught`). The run must be the one of the taught update throughout, to float32
+    rounding: parameters, optimiser state, env state and every metric but the (no longer computed)
+    distillation loss; the ring stops filling; train.py's chunks never straddle the switch."""
+    from quadjax.training import next_chunk_of
+
+    config = TrainConfig(**TINY, total_steps=8 * 16 * 12, learning_rate=3e-3, ent_coef=0.0, bc_coef=5.0,
+                         bc_coef_final=0.0, bc_anneal_fraction=0.4, bc_labels=16, bc_buffer=64, bc_buffer_batch=32)
+    trainer = ppo.make_trainer(config, env=ConstantRewardEnv(episode_length=8), teacher=lambda s, p: -s.target)
+    assert trainer.teaching_updates == 5  # span 4.8: the weight is 5 * (1 - 4 / 4.8) > 0 at update 4, 0 from 5
+    assert float(losses.distillation_weight(config, jnp.asarray(5))) == 0.0
+    assert float(losses.distillation_weight(config, jnp.asarray(4))) > 0.0
+    for kw, expect in ((dict(bc_coef_final=0.5), None), (dict(bc_coef=0.0), 0), (dict(bc_anneal_fraction=1.0), 12)):
+        assert ppo.make_trainer(config.replace(**kw), env=ConstantRewardEnv(episode_length=8),
+                                teacher=lambda s, p: -s.target).teaching_updates == expect, kw
+
+    def taught_throughout(key):
+        return jax.lax.scan(lambda r, _: trainer.update(r, trainer.env_params), trainer.init(key), None, length=12)
+
+    ref_runner, ref = jax.jit(taught_throughout)(ppo.seed_key(3))
+    runner, got = jax.jit(trainer.train)(ppo.seed_key(3))
+    ref, got = ({k: np.asarray(v) for k, v in m.items()} for m in (ref, got))
+    assert set(ref) == set(got)
+    for k in ref:
+        if k == "loss_bc":
+            np.testing.assert_allclose(got[k][:5], ref[k][:5], rtol=1e-6)
+            assert np.all(np.isnan(got[k][5:])) and np.all(np.isfinite(ref[k]))
+        else:
+            np.testing.assert_allclose(got[k], ref[k], rtol=1e-5, atol=1e-7, err_msg=k)
+    np.testing.assert_array_equal(got["bc_weight"][5:], 0.0)
+    np.testing.assert_array_equal(got["bc_buffer_fill"], [16, 32, 48, 64, 64] + [64] * 7)
+    for a, b in zip(jax.tree.leaves((runner.train_state, runner.env_state, runner.obs_norm)),
+                    jax.tree.leaves((ref_runner.train_state, ref_runner.env_state, ref_runner.obs_norm)), strict=True):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-5, atol=1e-7)
+    assert int(runner.bc_buffer.count) == 5 * 16 and int(ref_runner.bc_buffer.count) == 12 * 16
+    # train.py's calls: chunks of 3 from 0 -> 3 taught, 2 taught (to the switch), then 3, 3, 1 untaught
+    done, calls = 0, []
+    while done < 12:
+        n, teach = next_chunk_of(done, 3, 12, trainer.teaching_updates)
+        calls.append((n, teach))
+        done += n
+    assert calls == [(3, True), (2, True), (3, False), (3, False), (1, False)]
+    assert next_chunk_of(11, 3, 12, None) == (1, True)  # a weight that never reaches 0: always taught

@@ -1,9 +1,11 @@
-# Issue 13, session 16: LiDAR randomisation on the shipped recipe. configs/spherical_dagger_half.yaml (= the
-# default config: the spherical waypoint action, PPO + planner distillation annealed to 0 over the first half)
-# with every training episode drawing a LiDAR range-noise sigma in 0-0.5 m and a ray dropout probability in 0-0.3
-# (the robustness suite's levels 1-2), as configs/robust_lidar_near.yaml did for the offset recipe (sessions
-# 13-14: severe dropout 18-32 % -> 59-79 %, nominal rows within seed spread). No false returns, wind, model error
-# or moving spheres. Evaluation worlds stay nominal; `evaluate.py --suite robustness` measures it.
+# Issue 13, session 16: wind and model-error randomisation on the shipped recipe. The shipped spherical student
+# (configs/default.yaml) already shrugs off the LiDAR perturbations and crossing spheres that broke the offset
+# students (expert, 25 episodes: range noise 1 m 100 %, dropout 0.5 100 %, crossing 1 m/s 96 %), but not what acts
+# on the dynamics: a 2 m/s wind 20 %, a model 20 % off 56 %, as time-outs (the nominal controller slows down or
+# loses the path). configs/spherical_dagger_half.yaml with every training episode drawing a mean wind of 0-2 m/s
+# (random horizontal direction) with gusts of 0-1 m/s, and mass, inertia, drag and thrust limits each within
+# +-20 % of nominal (the robustness suite's levels 2): can the waypoint action learn to compensate what the
+# controller cannot? The teacher plans as in a nominal world (its labels are annealed away by half-time anyway).
 seed: 1
 total_steps: 13_000_000   # agent steps: the goal's budget (2x the thesis's 6.5 M; 130 M simulation steps)
 scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
@@ -11,8 +13,12 @@ env_overrides:
   action: spherical
   reward: {r_collision: -10000, progress_per_m: 50.0}
   perturb:
-    lidar_noise_m: [0.0, 0.5]        # Gaussian range noise sigma [m], drawn per episode
-    lidar_dropout: [0.0, 0.3]        # probability a ray returns nothing, drawn per episode
+    wind_mps: [0.0, 2.0]             # mean wind speed [m/s], random horizontal direction, drawn per episode
+    gust_mps: [0.0, 1.0]             # gusts (Ornstein-Uhlenbeck, tau 2 s): stationary sigma per axis [m/s]
+    mass_scale: [0.8, 1.2]           # true / nominal, drawn per episode (the controller keeps the nominal model)
+    inertia_scale: [0.8, 1.2]
+    drag_scale: [0.8, 1.2]
+    thrust_scale: [0.8, 1.2]
 num_envs: 64
 num_steps: 256
 num_epochs: 4
