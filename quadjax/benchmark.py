@@ -159,7 +159,8 @@ def bench_train(
     agent_steps = config.batch_size * num_seeds  # per update, all seeds
     result = {"agent_steps_per_s": agent_steps / per_update}
     taught, total = trainer.teaching_updates, trainer.num_updates
-    if untaught and taught is not None and 0 < taught < total:  # distillation annealed to 0: the run's second part runs without the teacher
+    # distillation annealed to 0: the second part of the run is untaught
+    if untaught and taught is not None and 0 < taught < total:
         _, untaught_update, _ = timed(False, runner)
         run_s = taught * per_update + (total - taught) * untaught_update
         result = {
