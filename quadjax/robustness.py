@@ -70,28 +70,44 @@ def row_perturbation(kind: str, level: float) -> Perturbations:
     return Perturbations() if kind == "off" else perturbation(kind, level)
 
 
+def success_by_row(policy_rows: list[dict]) -> dict[str, list[float]]:
+    """Success [%] of every row name, one value per evaluation (several files of one policy: evaluation seeds,
+    or training seeds of one recipe)."""
+    out: dict[str, list[float]] = {}
+    for r in policy_rows:
+        out.setdefault(r["scenario"], []).append(100.0 * r["success_rate"])
+    return out
+
+
 def plot(results: dict[str, list[dict]], path, title: str = "robustness") -> None:
     """Success against level, one panel per kind and world, one line per policy. ``results``: policy name ->
-    the ``rows`` of its ``evaluate.py --suite robustness --json`` file."""
+    the ``rows`` of its ``evaluate.py --suite robustness --json`` file(s). Where a policy has several
+    evaluations of a row (evaluation seeds, training seeds) the line is their mean and the bar their range."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
 
     fig, axes = plt.subplots(len(WORLDS), len(LEVELS), figsize=(3.2 * len(LEVELS), 3.0 * len(WORLDS)),
                              sharey=True, squeeze=False)
-    for policy, policy_rows in results.items():
-        by_name = {r["scenario"]: r for r in policy_rows}
+    for n, (policy, policy_rows) in enumerate(results.items()):
+        by_name = success_by_row(policy_rows)
+        shift = 0.012 * (n - (len(results) - 1) / 2)  # lines side by side where they overlap
         for i, world in enumerate(WORLDS):
-            off = by_name.get(f"{world}/off")
             for j, (kind, levels) in enumerate(LEVELS.items()):
-                xs, ys = [], []
+                xs, ys, lo, hi = [], [], [], []
                 for level in levels:
-                    r = off if level == levels[0] else by_name.get(f"{world}/{kind}={level:g}")
-                    if r is not None:
-                        xs.append(level)
-                        ys.append(100 * r["success_rate"])
-                axes[i, j].plot(xs, ys, marker="o", label=policy)
+                    name = f"{world}/off" if level == levels[0] else f"{world}/{kind}={level:g}"
+                    if name in by_name:
+                        v = np.asarray(by_name[name])
+                        xs.append(level + shift * (levels[-1] - levels[0]))
+                        ys.append(v.mean())
+                        lo.append(v.mean() - v.min())
+                        hi.append(v.max() - v.mean())
+                label = policy if (i, j) == (0, 0) else None
+                axes[i, j].errorbar(xs, ys, yerr=[lo, hi], marker="o", ms=4, capsize=2, label=label,
+                                    color=f"C{n}")
     for i, world in enumerate(WORLDS):
         for j, kind in enumerate(LEVELS):
             ax = axes[i, j]
@@ -104,8 +120,8 @@ def plot(results: dict[str, list[dict]], path, title: str = "robustness") -> Non
             ax.set_ylim(-3, 103)
             ax.grid(alpha=0.3)
         axes[i, 0].set_ylabel("success [%]")
-    axes[0, -1].legend(fontsize=7, loc="lower left")
+    fig.legend(loc="lower center", ncol=max(1, len(results)), fontsize=8, frameon=False)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
