@@ -53,6 +53,8 @@ class ScaledTrainer:
         self.seeds = [trainer.config.seed + i for i in range(num_seeds)]
         self.replicated = NamedSharding(self.mesh, PartitionSpec())
         self.env_params = self.put_replicated(trainer.env_params)
+        # traced once: its output shapes lay out the runner state and `init` compiles the same trace
+        self._init_traced = jax.jit(self._init_fn()).trace(self._keys(), self.trainer.env_params)
         self.sharding = self._runner_sharding()
 
     def _keys(self) -> jax.Array:
@@ -67,7 +69,7 @@ class ScaledTrainer:
         return jax.vmap(init, in_axes=(0, None)) if self.batched else init
 
     def _runner_sharding(self) -> ppo.RunnerState:
-        shapes = jax.eval_shape(self._init_fn(), self._keys(), self.trainer.env_params)
+        shapes = self._init_traced.out_info
         lead = 1 if self.batched else 0
         num_envs = self.trainer.config.num_envs
 
@@ -91,8 +93,7 @@ class ScaledTrainer:
         """The initial runner state of every seed (`Trainer.init` vmapped over the seeds' keys, one compiled
         program), laid out on the mesh. Each seed starts as its single run does (the network initialiser runs
         seed by seed under vmap, see `quadjax.networks.orthogonal`)."""
-        keys = self._keys()
-        runner = jax.jit(self._init_fn())(keys, self.trainer.env_params)
+        runner = self._init_traced.lower().compile()(self._keys(), self.trainer.env_params)
         return self.put_runner(to_host(runner))
 
     def put_runner(self, runner: ppo.RunnerState) -> ppo.RunnerState:
