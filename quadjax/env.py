@@ -423,21 +423,18 @@ class QuadEnv:
             alive = alive & ~(crashed | success) & (sim_step < time_limit)
             return (quad, memory, u_path, u_follow, sim_step, alive, acc, gust), None
 
-        # The initial flags and sums are values of the state (True / 0 whatever it holds), not constants: under
-        # vmap a constant carry would be unbatched, become batched in the body, and make JAX batch the whole
-        # sub-step a second time while tracing (its scan rule iterates to a fixed point): a slower start-up.
-        true = state.sim_step == state.sim_step
-        false, zero = ~true, jnp.where(true, 0.0, 0.0).astype(jnp.float32)
+        false = jnp.zeros((), bool)
         acc0 = {
-            "reward": zero,
-            "error": zero,
-            "last_error": zero,
+            "reward": jnp.zeros((), jnp.float32),
+            "error": jnp.zeros((), jnp.float32),
+            "last_error": jnp.zeros((), jnp.float32),
             "collision": false,
             "diverged": false,
             "success": false,
         }
         gust0 = None if perturbed is None else perturbed.gust
-        carry0 = (state.quad, state.memory, state.u_path, state.u_follow, state.sim_step, true, acc0, gust0)
+        carry0 = (state.quad, state.memory, state.u_path, state.u_follow, state.sim_step, jnp.ones((), bool), acc0,
+                  gust0)
         sub_keys = None if perturbed is None else jax.random.split(jax.random.fold_in(key, 1), params.sim_substeps)
         (quad, memory, u_path, u_follow, sim_step, _, acc, gust), _ = jax.lax.scan(
             substep, carry0, sub_keys, length=params.sim_substeps
