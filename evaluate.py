@@ -88,7 +88,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="RUN_DIR, checkpoint file, 'zero'/'controller' (the controller alone), 'reactive' (LiDAR heuristic), "
         "'planner' (privileged upper bound), 'planner-visible' (the planner around only the spheres the scan "
         "hits), 'planner-far' or 'planner-local' (the other teacher presets), 'offset' (the shipped student in the "
-        "thesis's waypoint-offset action); default: the shipped policy ('spherical')",
+        "thesis's waypoint-offset action); default: the shipped policy ('spherical', also 'default')",
     )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--novel-worlds", type=int, default=100,

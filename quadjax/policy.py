@@ -36,13 +36,16 @@ THESIS_RESULTS: dict[str, dict[str, float | None]] = {
 #: ``--policy`` names that are not files: the baselines, the privileged upper bound ("planner", the "full"
 #: teacher) and ``planner-<preset>`` for the other distillation teachers of `quadjax.planner.TEACHERS`.
 PLANNER_PRESETS = {f"planner-{name}": name for name in TEACHERS if name != "full"}
-NAMED_POLICIES = ("zero", "controller", "reactive", "planner", *PLANNER_PRESETS, *PACKAGED_POLICIES)
+NAMED_POLICIES = ("zero", "controller", "reactive", "planner", *PLANNER_PRESETS, "default", *PACKAGED_POLICIES)
 
 
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
     """Resolve ``--policy``: None (shipped default), 'zero'/'controller', 'reactive' (LiDAR heuristic,
     `quadjax.reactive`), 'planner' (privileged, `quadjax.planner`), a name of `PACKAGED_POLICIES` (another policy
-    shipped in the package), a run directory or a checkpoint."""
+    shipped in the package), a run directory or a checkpoint; 'default' names the shipped default (as for
+    ``python -m quadjax.export default``)."""
+    if spec == "default" and not Path(spec).exists():  # a local directory of that name wins
+        spec = None
     if spec in ("zero", "controller"):
         return "controller (zero action)", zero_policy
     if spec == "reactive":

@@ -242,3 +242,4 @@ def test_the_packaged_students_load_by_name():
     assert name == "shipped spherical" and "spherical" in NAMED_POLICIES and "offset" in NAMED_POLICIES
     assert policy.env_options == {"action": "spherical"}
     assert load_policy_fn("offset")[1].env_options == {}  # the previous default, the thesis's action
+    assert load_policy_fn("default")[0] == "shipped default"  # the name `python -m quadjax.export default` takes
