@@ -30,7 +30,9 @@ KEYS = ("sim_steps_per_s", "agent_steps_per_s", "train_agent_steps_per_s")
 
 def bench_all(tree: Path) -> dict:
     out = subprocess.run([sys.executable, "-m", "quadjax.bench", "all", "--json"], cwd=tree, capture_output=True,
-                         text=True, check=True, env={**os.environ, "PYTHONPATH": str(tree)})
+                         text=True, env={**os.environ, "PYTHONPATH": str(tree)})
+    if out.returncode != 0:
+        raise RuntimeError(f"bench all in {tree} failed:\n{out.stderr[-3000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
