@@ -111,9 +111,10 @@ def bench_train(
 
     The config is ``config_file`` (default configs/default.yaml) with ``num_envs`` (and optionally
     ``num_steps`` / ``scenario``) replaced. ``compile_s`` is the XLA compilation of one update (the program
-    train.py calls; ``init_s`` covers building the initial runner state); after one warm-up update,
-    ``updates`` updates are timed. ``num_seeds`` seeds run vmapped and the env batch is sharded over
-    ``devices`` devices (default all) exactly as in train.py; ``agent_steps_per_s`` counts all seeds.
+    train.py calls; ``init_s`` covers building the initial runner state); after a warm-up call,
+    ``repeats`` calls of ``updates`` updates are timed and the median is reported. ``num_seeds`` seeds run
+    vmapped and the env batch is sharded over ``devices`` devices (default all) exactly as in train.py;
+    ``agent_steps_per_s`` counts all seeds.
     ``config`` (a `TrainConfig`) replaces ``config_file``. Where the config anneals distillation to 0 (the
     default's), the untaught update (`quadjax.ppo.Trainer.update_untaught`) is timed as well and
     ``agent_steps_per_s`` is the whole run's (``teaching_updates`` taught updates, the rest untaught), beside
@@ -141,19 +142,19 @@ def bench_train(
     runner = jax.block_until_ready(scaled.init())
     init_s = time.perf_counter() - t0
     def timed(teach: bool, runner):
-        """(compile [s], median s per update over ``repeats`` x ``updates`` updates after one warm-up, runner)."""
+        """(compile [s], median s per update over ``repeats`` calls of ``updates`` updates after a warm-up call,
+        runner)."""
         t0 = time.perf_counter()
         step = scaled.compile_updates(runner, 1, teach)
         compile_s = time.perf_counter() - t0
-        runner, _ = jax.block_until_ready(step(runner))  # warm-up, excluded
-        times = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
+
+        def several(r):
             for _ in range(updates):
-                runner, metrics = step(runner)
-            jax.block_until_ready(metrics)
-            times.append((time.perf_counter() - t0) / updates)
-        return compile_s, float(np.median(times)), runner
+                r, _ = step(r)
+            return r
+
+        _, per_call, runner = _time_scan(several, runner, repeats)
+        return compile_s, per_call / updates, runner
 
     compile_s, per_update, runner = timed(True, runner)
     agent_steps = config.batch_size * num_seeds  # per update, all seeds
@@ -179,7 +180,7 @@ def bench_train(
         "init_s": init_s,
         "num_seeds": num_seeds,
         "devices": scaled.num_devices,
-        "timing": f"median of {repeats} x {updates} update(s), after one warm-up update per program",
+        "timing": f"median of {repeats} calls of {updates} update(s), after a warm-up call per program",
         "device": qdev.describe(scaled.mesh),
     })
     return result

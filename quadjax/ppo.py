@@ -449,30 +449,38 @@ def make_trainer(
         """``n`` updates in one compiled call (two where they straddle `teaching_updates`); metrics are stacked
         arrays of shape (n,)."""
         env_params = default_env_params if env_params is None else env_params
-        done = int(jax.device_get(runner.update).reshape(-1)[0])
-        taught = n if taught_updates is None else min(n, max(taught_updates - done, 0))
-        parts = [(m, t) for m, t in ((taught, True), (n - taught, False)) if m > 0]
+        # only a run that switches mid-way needs to know where this chunk starts (a host round trip)
+        done = int(jax.device_get(runner.update).reshape(-1)[0]) if taught_updates else 0
         metrics = []
-        for m, t in parts:
-            runner, part = _run_updates(runner, env_params, m, t)
+        for m, teach in update_phases(done, n, taught_updates):
+            runner, part = _run_updates(runner, env_params, m, teach)
             metrics.append(part)
-        return runner, jax.tree.map(lambda *xs: jnp.concatenate(xs), *metrics) if len(metrics) > 1 else metrics[0]
+        return runner, _concat(metrics)
 
     def train(key: jax.Array, env_params: Any = None) -> tuple[RunnerState, Metrics]:
         """The whole run, pure in ``key`` (jit/vmap it); metrics have shape (num_updates,). The updates after
         `teaching_updates` are untaught (the same numbers, less work)."""
         env_params = default_env_params if env_params is None else env_params
         runner = init(key, env_params)
-        taught = num_updates if taught_updates is None else min(taught_updates, num_updates)
-        phases = [(m, t) for m, t in ((taught, True), (num_updates - taught, False)) if m > 0]
         metrics = []
-        for m, t in phases:
-            runner, part = jax.lax.scan(lambda r, _, t=t: update(r, env_params, t), runner, None, length=m)
+        for m, teach in update_phases(0, num_updates, taught_updates):
+            runner, part = jax.lax.scan(lambda r, _, t=teach: update(r, env_params, t), runner, None, length=m)
             metrics.append(part)
-        return runner, jax.tree.map(lambda *xs: jnp.concatenate(xs), *metrics) if len(metrics) > 1 else metrics[0]
+        return runner, _concat(metrics)
 
     return Trainer(config, env, default_env_params, network, init, update, run_updates, train, num_updates,
                    update_untaught, taught_updates)
+
+
+def update_phases(done: int, n: int, teaching_updates: int | None) -> list[tuple[int, bool]]:
+    """The ``n`` updates after ``done`` as runs of (count, taught): updates before ``teaching_updates``
+    (`quadjax.losses.teaching_updates`; None: all) need the teacher, the rest run `Trainer.update_untaught`."""
+    taught = n if teaching_updates is None else min(n, max(teaching_updates - done, 0))
+    return [(m, t) for m, t in ((taught, True), (n - taught, False)) if m > 0]
+
+
+def _concat(metrics: list[Metrics]) -> Metrics:
+    return metrics[0] if len(metrics) == 1 else jax.tree.map(lambda *xs: jnp.concatenate(xs), *metrics)
 
 
 def make_train(config: TrainConfig, env: Any = None) -> Callable[[jax.Array], tuple[RunnerState, Metrics]]:

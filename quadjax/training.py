@@ -191,13 +191,9 @@ def seeds_in(run_dir: Path) -> list[int]:
 
 def next_chunk_of(done: int, chunk: int, num_updates: int, teaching_updates: int | None) -> tuple[int, bool]:
     """The next compiled call after ``done`` updates: how many updates (at most ``chunk``) and whether they need
-    the teacher. A call never straddles ``teaching_updates`` (`quadjax.ppo.Trainer.teaching_updates`): after
-    it the untaught program runs, the same numbers for less work."""
-    n = min(chunk, num_updates - done)
-    if teaching_updates is None:
-        return n, True
-    teach = done < teaching_updates
-    return (min(n, teaching_updates - done) if teach else n), teach
+    the teacher. A call never straddles ``teaching_updates`` (`quadjax.ppo.update_phases`): after it the untaught
+    program runs, the same numbers for less work."""
+    return ppo.update_phases(done, min(chunk, num_updates - done), teaching_updates)[0]
 
 
 def train(config: TrainConfig, run_dir: Path, resume: bool = False, *, num_seeds: int | None = None,
