@@ -2,7 +2,9 @@
 trained with quadjax's XLA:CPU option (runs/flag_sN) against session 15's three (same config, same seeds,
 JAX's defaults: results/issue11/s15/sphdh_sN_run).
 
-    python results/issue14/s17/curves.py [RUN_DIR_PATTERN]   (default runs/flag_s{seed}; session 17's stopped runs: results/issue14/s17/flag_s{seed}_run)
+    python results/issue14/s17/curves.py [RUN_DIR_PATTERN]   (default runs/flag_s{seed})
+
+Session 17's stopped runs (update 506): RUN_DIR_PATTERN = "results/issue14/s17/flag_s{seed}_run".
 
 Prints (1) the first updates' losses side by side (same seed: equal to float32 rounding at first, then apart
 as any rounding difference grows in a chaotic training loop), (2) training success and collision rates over
