@@ -1,4 +1,4 @@
-"""Where one simulator step's time goes (issue 14; docs/performance.md "Simulator profile").
+"""Where one simulator step's time goes (issue 14; docs/performance.md "Session 17").
 
     python scripts/profile_sim.py --json results/issue14/profile_sim.json [--num-envs 512] [--scenario expert]
 

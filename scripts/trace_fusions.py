@@ -23,16 +23,20 @@ import tempfile
 import jax
 
 import quadjax.env as qenv
+from quadjax.config import default_config_path, load_yaml
 
-MIXTURE = {"train": 0.24, "train_walls": 0.15, "train_cups": 0.08, "train_deep_cups": 0.1, "train_clutter": 0.12,
-           "beginner": 0.06, "intermediate": 0.1, "proficient": 0.05, "expert": 0.1}
+
+def _default_mixture():
+    """The default config's training mixture (configs/default.yaml), as `scripts/profile_training.py` reads it."""
+    scenario = load_yaml(default_config_path()).scenario
+    return scenario if isinstance(scenario, str) else dict(scenario)
 
 
 def main() -> None:
     args = [a for a in sys.argv[1:] if a != "--where"]
     scenario, n, steps = args[0], int(args[1]), int(args[2])
     extra = {"action": args[3]} if len(args) > 3 else {}
-    env = qenv.make(MIXTURE if scenario == "mixture" else scenario, **extra)
+    env = qenv.make(_default_mixture() if scenario == "mixture" else scenario, **extra)
     params = env.default_params
     _, state = jax.jit(env.batch_reset)(jax.random.split(jax.random.PRNGKey(0), n), params)
     step = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))

@@ -7,9 +7,9 @@ import json
 import sys
 
 from quadjax import benchmark
+from quadjax.config import default_config_path, load_yaml
 
-MIXTURE = {"train": 0.24, "train_walls": 0.15, "train_cups": 0.08, "train_deep_cups": 0.1, "train_clutter": 0.12,
-           "beginner": 0.06, "intermediate": 0.1, "proficient": 0.05, "expert": 0.1}
+MIXTURE = dict(load_yaml(default_config_path()).scenario)  # the default config's training mixture
 r64 = benchmark.bench_env(64, scenario=MIXTURE, agent_steps=256, repeats=3)
 r512 = benchmark.bench_sim(512, repeats=3)
 print(json.dumps({"flags": sys.argv[1], "env64": int(r64["agent_steps_per_s"]), "sim512": int(r512["sim_steps_per_s"]),
