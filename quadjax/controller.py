@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from quadjax.dynamics import clip_thrust, rotation_matrix, wrap_angle
+from quadjax.dynamics import body_to_world, clip_thrust, wrap_angle
 from quadjax.params import ControllerGains, QuadParams
 
 
@@ -59,7 +59,7 @@ def desired_acceleration(
     a_pos = jnp.asarray(gains.kp_pos) * e_p + jnp.asarray(gains.ki_pos) * integral
     a_pos = cap_norm(a_pos + jnp.asarray(gains.kd_pos) * e_p_dot, gains.a_pos_max)  # eq 3.6
     tangent = path_d1 / jnp.maximum(jnp.linalg.norm(path_d1), 1e-9)
-    vel_world = rotation_matrix(state[3:6]) @ state[6:9]
+    vel_world = body_to_world(state[3:6], state[6:9])
     speed = gains.speed_des_mps if speed_scale is None else gains.speed_des_mps * speed_scale
     e_v = speed * tangent - vel_world  # eq 3.7-3.8
     a_vel = cap_norm(jnp.asarray(gains.kv) * e_v, gains.a_vel_max)  # eq 3.9

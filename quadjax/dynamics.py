@@ -21,17 +21,48 @@ MAX_RATE_RADPS = 1.0e3
 
 def rotation_matrix(euler: jax.Array) -> jax.Array:
     """Body-to-world rotation R(Theta) = R_z(psi) R_y(theta) R_x(phi) (eq 2.2)."""
+    return jnp.array(rotation_rows(euler))
+
+
+def _rows_times(rows, v: jax.Array) -> jax.Array:
+    """(3,) matrix-vector product of a 3 x 3 matrix given as nested tuples of scalars, written out as products
+    and sums: under vmap, a batch of tiny matrices built and multiplied as arrays costs XLA:CPU concatenations
+    and a batched dot thunk, while these scalar expressions fuse into the surrounding loop (issue 14)."""
+    return jnp.stack([r[0] * v[0] + r[1] * v[1] + r[2] * v[2] for r in rows])
+
+
+def rotation_rows(euler: jax.Array):
+    """The entries of R(Theta) (eq 2.2) as nested tuples of scalars (rows)."""
     phi, theta, psi = euler[0], euler[1], euler[2]
     cf, sf = jnp.cos(phi), jnp.sin(phi)
     ct, st = jnp.cos(theta), jnp.sin(theta)
     cp, sp = jnp.cos(psi), jnp.sin(psi)
-    return jnp.array(
-        [
-            [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
-            [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
-            [-st, sf * ct, cf * ct],
-        ]
+    return (
+        (ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp),
+        (ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp),
+        (-st, sf * ct, cf * ct),
     )
+
+
+def body_to_world(euler: jax.Array, v: jax.Array) -> jax.Array:
+    """R(Theta) v (eq 2.2) for a body-frame vector ``v`` (3,), the same as ``rotation_matrix(euler) @ v``."""
+    return _rows_times(rotation_rows(euler), v)
+
+
+def world_to_body(euler: jax.Array, v: jax.Array) -> jax.Array:
+    """R(Theta)^T v for a world-frame vector ``v`` (3,), the same as ``rotation_matrix(euler).T @ v``."""
+    rows = rotation_rows(euler)
+    return _rows_times(tuple(zip(*rows, strict=True)), v)
+
+
+def _euler_rate_rows(euler: jax.Array):
+    phi, theta = euler[0], euler[1]
+    cf, sf = jnp.cos(phi), jnp.sin(phi)
+    ct = jnp.cos(theta)
+    ct = jnp.where(jnp.abs(ct) < 1e-6, jnp.where(ct < 0, -1e-6, 1e-6), ct)
+    st = jnp.sin(theta)
+    tt = st / ct
+    return ((1.0, sf * tt, cf * tt), (0.0, cf, -sf), (0.0, sf / ct, cf / ct))
 
 
 def euler_rate_matrix(euler: jax.Array) -> jax.Array:
@@ -40,19 +71,7 @@ def euler_rate_matrix(euler: jax.Array) -> jax.Array:
     cos(theta) is kept away from zero (|cos| >= 1e-6) so that the matrix stays finite; states that get near
     the singularity are flagged by `is_diverged` and ended by the caller.
     """
-    phi, theta = euler[0], euler[1]
-    cf, sf = jnp.cos(phi), jnp.sin(phi)
-    ct = jnp.cos(theta)
-    ct = jnp.where(jnp.abs(ct) < 1e-6, jnp.where(ct < 0, -1e-6, 1e-6), ct)
-    st = jnp.sin(theta)
-    tt = st / ct
-    return jnp.array(
-        [
-            [1.0, sf * tt, cf * tt],
-            [0.0, cf, -sf],
-            [0.0, sf / ct, cf / ct],
-        ]
-    )
+    return jnp.array(_euler_rate_rows(euler))
 
 
 def mixer_matrix(quad: QuadParams) -> jax.Array:
@@ -84,7 +103,10 @@ def derivative(state: jax.Array, thrust: jax.Array, quad: QuadParams, wind: jax.
     euler = state[3:6]
     vel = state[6:9]
     rates = state[9:12]
-    force = mixer_matrix(quad) @ clip_thrust(thrust, quad)  # [f_z, tau_phi, tau_theta, tau_psi]
+    f1, f2, f3, f4 = (clip_thrust(thrust, quad)[i] for i in range(4))
+    l, rho = quad.arm_length_m, quad.inflow_ratio
+    # mixer_matrix(quad) @ F, written out: [f_z, tau_phi, tau_theta, tau_psi] (eq 2.15)
+    force = jnp.stack([f1 + f2 + f3 + f4, l * (f4 - f2), l * (f3 - f1), rho * (f2 - f1 + f4 - f3)])
 
     m, g = quad.mass_kg, quad.gravity_mps2
     ix, iy, iz = quad.inertia_kgm2
@@ -93,14 +115,14 @@ def derivative(state: jax.Array, thrust: jax.Array, quad: QuadParams, wind: jax.
     phi, theta = euler[0], euler[1]
     p, q, r = rates[0], rates[1], rates[2]
 
-    pos_dot = rotation_matrix(euler) @ vel
-    euler_dot = euler_rate_matrix(euler) @ rates
+    pos_dot = body_to_world(euler, vel)
+    euler_dot = _rows_times(_euler_rate_rows(euler), rates)
 
     # g(eta), eq 2.14 (moved to the left-hand side of eq 2.10)
     grav = jnp.stack(
         [-m * g * jnp.sin(theta), m * g * jnp.cos(theta) * jnp.sin(phi), m * g * jnp.cos(theta) * jnp.cos(phi)]
     )
-    air = vel if wind is None else vel - rotation_matrix(euler).T @ wind  # body-frame velocity through the air
+    air = vel if wind is None else vel - world_to_body(euler, wind)  # body-frame velocity through the air
     lin_drag = jnp.stack([du * air[0], dv * air[1], dw * air[2]])
     thrust_body = jnp.stack([0.0 * force[0], 0.0 * force[0], force[0]])
     vel_dot = (thrust_body - grav - lin_drag) / m

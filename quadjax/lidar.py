@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from quadjax.dynamics import rotation_matrix
+from quadjax.dynamics import rotation_matrix, rotation_rows
 
 NUM_ELEVATION = 15
 NUM_AZIMUTH = 15
@@ -36,6 +36,13 @@ def ray_directions_body() -> np.ndarray:
     return np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1).astype(np.float32)
 
 
+def body_frame(position: jax.Array, euler: jax.Array, points: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """R^T (p - position) of world-frame ``points`` (K, 3), as its three body-frame components (K,) each."""
+    rot = rotation_rows(euler)
+    d = points - position
+    return tuple(d[:, 0] * rot[0][k] + d[:, 1] * rot[1][k] + d[:, 2] * rot[2][k] for k in range(3))
+
+
 def ray_sphere_distances(
     position: jax.Array,
     euler: jax.Array,
@@ -47,11 +54,12 @@ def ray_sphere_distances(
 
     Rays start at the quadcopter's centre; a ray starting inside a sphere measures 0.
     """
-    dirs = jnp.asarray(ray_directions_body()).reshape(-1, 3)  # (R, 3)
-    rot = rotation_matrix(euler)
-    rel = (centers - position) @ rot  # (K, 3): R^T (c - p) in the body frame
-    b = dirs @ rel.T  # (R, K) projection of the centre on the ray
-    c2 = jnp.sum(rel * rel, axis=-1) - radii**2  # (K,) |oc|^2 - r^2 (<= 0: inside)
+    dirs = ray_directions_body().reshape(-1, 3)  # (R, 3), a NumPy constant
+    rel = body_frame(position, euler, centers)  # (K, 3 components)
+    # (R, K) projection of the centre on the ray, as broadcast products: a dot here is a separate XLA:CPU
+    # thunk that writes the (R, K) array out, where these products fuse into the loop that reduces it (issue 14)
+    b = dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
+    c2 = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - radii**2  # (K,) |oc|^2 - r^2 (<= 0: inside)
     disc = b * b - c2[None, :]
     sq = jnp.sqrt(jnp.maximum(disc, 0.0))
     t_near = b - sq
@@ -128,10 +136,7 @@ def project_points(position: jax.Array, euler: jax.Array, points: jax.Array, val
     products with the point's direction: no arcsin or arctan2, which on CPU cost more than the rest."""
     pts = points.reshape(-1, 3)
     ok = valid.reshape(-1)
-    rot = rotation_matrix(euler)
-    d = pts - position
-    # R^T (p - position), the body frame, as broadcast products (a batched 3x3 matmul is slow on CPU)
-    x, y, z = (d[:, 0] * rot[0, k] + d[:, 1] * rot[1, k] + d[:, 2] * rot[2, k] for k in range(3))
+    x, y, z = body_frame(position, euler, pts)  # broadcast products (a batched 3x3 matmul is slow on CPU)
     horizontal = jnp.sqrt(x * x + y * y)
     dist = jnp.sqrt(horizontal * horizontal + z * z)
     el, az = (np.deg2rad(a).astype(np.float32) for a in ray_angles_deg())

@@ -114,6 +114,38 @@ def evaluate(path: Path, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]
     return mu_f * pl + mu_r * pr, mu_f * dl + mu_r * dr, mu_f * ddl + mu_r * ddr
 
 
+def evaluate_blended(path: Path, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """Position P(u) of eq 2.25 and its *exact* first and second derivatives, membership functions included:
+
+        P   = mu_f q_l + mu_r q_r
+        P'  = mu_f q_l' + mu_r q_r' + mu_r' (q_r - q_l)
+        P'' = mu_f q_l'' + mu_r q_r'' + 2 mu_r' (q_r' - q_l')        (mu_r' = 1 / span, mu_r'' = 0)
+
+    These are what the closest-point search needs (`evaluate` returns eq 2.27/2.28, which leave out the terms
+    in mu_r'); one segment search and one set of gathers serve all three. Where the membership is clipped
+    (extrapolation beyond either end) mu_r' is 0, and exactly on a segment's ends 1 / (2 span), the average of
+    the two one-sided derivatives (as forward-mode autodiff of `evaluate` gives)."""
+    u = jnp.asarray(u, jnp.float32)
+    n = path.num_waypoints
+    k = jnp.clip(jnp.sum(path.u_waypoints <= u) - 1, 0, n - 2)
+    left = jnp.clip(k, 1, n - 2)
+    right = jnp.clip(k + 1, 1, n - 2)
+    span = path.u_waypoints[k + 1] - path.u_waypoints[k]
+    safe = jnp.where(span > 0, span, 1.0)
+    raw = (u - path.u_waypoints[k]) / safe
+    mu_r = jnp.clip(raw, 0.0, 1.0)
+    inside = (raw > 0.0) & (raw < 1.0)
+    on_end = (raw == 0.0) | (raw == 1.0)
+    dmu = jnp.where(inside, 1.0, jnp.where(on_end, 0.5, 0.0)) / safe
+    pl, dl, ddl = _quadratic(path, left, u)
+    pr, dr, ddr = _quadratic(path, right, u)
+    mu_f = 1.0 - mu_r
+    pos = mu_f * pl + mu_r * pr
+    d1 = mu_f * dl + mu_r * dr + dmu * (pr - pl)
+    d2 = mu_f * ddl + mu_r * ddr + 2.0 * dmu * (dr - dl)
+    return pos, d1, d2
+
+
 def frame_from_derivatives(d1: jax.Array, d2: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
     """Unit tangent, normal and binormal from dP/du, d2P/du2 (thesis 3.3.1; ERRATA re-orthogonalisation).
 

@@ -1,12 +1,14 @@
 """Per-fusion profile of the simulator step (issue 14): XLA:CPU's own timing of every fusion (thunk) of the
 compiled step, read from a `jax.profiler` trace (its perfetto JSON).
 
-    python scripts/trace_fusions.py SCENARIO NUM_ENVS AGENT_STEPS [ACTION] [--where]
+    python scripts/trace_fusions.py SCENARIO NUM_ENVS AGENT_STEPS [ACTION] [--where] [--lines]
 
 SCENARIO is a named scenario or "mixture" (the default config's training mixture); ACTION an action kind
 ("offset", "spherical"; default: the scenario's). Prints the traced total, the time per fusion kind (the name
 without its number) and the 45 most expensive fusions with their call counts; ``--where`` adds the JAX
-operation each of the top fusions came from (the compiled HLO's metadata).
+operation each of the top fusions came from (the compiled HLO's metadata), ``--lines`` the time per source line
+(file:line of the operation each fusion's metadata names; the fusion's root, so a fusion's whole time goes to
+one line).
 """
 
 from __future__ import annotations
@@ -32,8 +34,40 @@ def _default_mixture():
     return scenario if isinstance(scenario, str) else dict(scenario)
 
 
+def _stack_frames(text: str) -> dict[int, str]:
+    """stack_frame_id -> "file:line function" of the innermost frame in quadjax's own code, from the
+    FileNames / FunctionNames / FileLocations / StackFrames tables of a compiled module's text."""
+
+    def table(name: str) -> list[str]:
+        block = re.search(name + r"\n(.*?)\n\n", text, re.S)
+        return block.group(1).splitlines() if block else []
+
+    files = {int(r.split(" ", 1)[0]): r.split(" ", 1)[1].strip('"') for r in table("FileNames")}
+    funcs = {int(r.split(" ", 1)[0]): r.split(" ", 1)[1].strip('"') for r in table("FunctionNames")}
+    locs = {}
+    for r in table("FileLocations"):
+        f = dict(re.findall(r"(\w+)=(\d+)", r))
+        locs[int(r.split(" ", 1)[0])] = (files.get(int(f["file_name_id"]), "?"), int(f["line"]),
+                                         funcs.get(int(f["function_name_id"]), "?"))
+    frames = {}
+    for r in table("StackFrames"):
+        f = dict(re.findall(r"(\w+)=(\d+)", r))
+        frames[int(r.split(" ", 1)[0])] = (int(f["file_location_id"]), int(f["parent_frame_id"]))
+    out = {}
+    for fid in frames:
+        chain, cur = [], fid
+        while cur in frames and cur not in chain:
+            chain.append(cur)
+            cur = frames[cur][1]
+        named = [locs[frames[c][0]] for c in chain if frames[c][0] in locs]
+        ours = [x for x in named if "quadjax/" in x[0]] or named or [("?", 0, "?")]
+        file, line, func = ours[0]
+        out[fid] = f"{file.split('quadjax/')[-1]}:{line} {func}"
+    return out
+
+
 def main() -> None:
-    args = [a for a in sys.argv[1:] if a != "--where"]
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
     scenario, n, steps = args[0], int(args[1]), int(args[2])
     extra = {"action": args[3]} if len(args) > 3 else {}
     env = qenv.make(_default_mixture() if scenario == "mixture" else scenario, **extra)
@@ -67,8 +101,17 @@ def main() -> None:
         print(f"  kind {us / 1e3:8.1f} ms {kind}")
     for name, us in total.most_common(45):
         print(f"{us / 1e3:9.2f} ms {calls[name]:6d} {name[:90]}")
+    text = run.lower(state).compile().as_text() if {"--where", "--lines"} & set(sys.argv[1:]) else ""
+    if "--lines" in sys.argv[1:]:
+        where = _stack_frames(text)
+        by_line = collections.Counter()
+        for name, us in total.items():
+            m = re.search(r"^\s*(ROOT )?%" + re.escape(name) + r" = .*stack_frame_id=(\d+)", text, re.M)
+            if m:
+                by_line[where.get(int(m.group(2)), "?")] += us
+        for where, us in by_line.most_common(40):
+            print(f"  line {us / 1e3:8.2f} ms {where}")
     if "--where" in sys.argv[1:]:
-        text = run.lower(state).compile().as_text()
         for name, us in total.most_common(60):
             m = re.search(r"^\s*(ROOT )?%" + re.escape(name) + r" = .*$", text, re.M)
             if m:
