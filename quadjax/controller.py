@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from quadjax import vec3
 from quadjax.dynamics import body_to_world, clip_thrust, wrap_angle
 from quadjax.params import ControllerGains, QuadParams
 
@@ -33,7 +34,7 @@ def init_controller(position_error: jax.Array | None = None) -> ControllerState:
 
 def cap_norm(v: jax.Array, limit) -> jax.Array:
     """v scaled down to norm ``limit`` if it is longer (the caps of eq 3.6 and 3.9)."""
-    norm = jnp.linalg.norm(v)
+    norm = vec3.norm(v) if v.shape == (3,) else jnp.linalg.norm(v)
     return jnp.where(norm > limit, v * (limit / jnp.maximum(norm, 1e-12)), v)
 
 
@@ -58,7 +59,7 @@ def desired_acceleration(
     e_p_dot = (e_p - memory.prev_error) / dt  # eq 3.5
     a_pos = jnp.asarray(gains.kp_pos) * e_p + jnp.asarray(gains.ki_pos) * integral
     a_pos = cap_norm(a_pos + jnp.asarray(gains.kd_pos) * e_p_dot, gains.a_pos_max)  # eq 3.6
-    tangent = path_d1 / jnp.maximum(jnp.linalg.norm(path_d1), 1e-9)
+    tangent = path_d1 / jnp.maximum(vec3.norm(path_d1), 1e-9)
     vel_world = body_to_world(state[3:6], state[6:9])
     speed = gains.speed_des_mps if speed_scale is None else gains.speed_des_mps * speed_scale
     e_v = speed * tangent - vel_world  # eq 3.7-3.8

@@ -37,6 +37,7 @@ from quadjax import registry as qregistry
 from quadjax import reward as qreward
 from quadjax import scenarios as qscen
 from quadjax import spaces as qspaces
+from quadjax import vec3
 from quadjax.controller import ControllerState, control, init_controller
 from quadjax.dynamics import rotation_matrix, safe_step
 from quadjax.params import ControllerGains, QuadParams, check_range
@@ -397,12 +398,10 @@ class QuadEnv:
             quad_new, diverged = safe_step(quad, thrust, true_quad, dt, wind)
             pos = quad_new[0:3]
             u_path_new = qpath.closest_u(path, pos, u_path)
-            dist = jnp.linalg.norm(qpath.evaluate(path, u_path_new)[0] - pos)
-            clearance = jnp.min(
-                jnp.where(world.mask, jnp.linalg.norm(centers - pos, axis=-1) - world.radii, jnp.inf)
-            )
+            dist = vec3.norm(qpath.evaluate(path, u_path_new)[0] - pos)
+            clearance = jnp.min(jnp.where(world.mask, vec3.norm(centers - pos) - world.radii, jnp.inf))
             collided = clearance <= params.safety_radius_m
-            success = (jnp.linalg.norm(pos - end_point) < params.success_radius_m) | (
+            success = (vec3.norm(pos - end_point) < params.success_radius_m) | (
                 (u_path_new >= path.length - params.end_tolerance_m) & (dist <= params.end_offset_max_m)
             )
             crashed = collided | diverged

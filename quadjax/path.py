@@ -18,6 +18,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from quadjax import vec3
+
 
 @struct.dataclass
 class Path:
@@ -114,38 +116,6 @@ def evaluate(path: Path, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]
     return mu_f * pl + mu_r * pr, mu_f * dl + mu_r * dr, mu_f * ddl + mu_r * ddr
 
 
-def evaluate_blended(path: Path, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """Position P(u) of eq 2.25 and its *exact* first and second derivatives, membership functions included:
-
-        P   = mu_f q_l + mu_r q_r
-        P'  = mu_f q_l' + mu_r q_r' + mu_r' (q_r - q_l)
-        P'' = mu_f q_l'' + mu_r q_r'' + 2 mu_r' (q_r' - q_l')        (mu_r' = 1 / span, mu_r'' = 0)
-
-    These are what the closest-point search needs (`evaluate` returns eq 2.27/2.28, which leave out the terms
-    in mu_r'); one segment search and one set of gathers serve all three. Where the membership is clipped
-    (extrapolation beyond either end) mu_r' is 0, and exactly on a segment's ends 1 / (2 span), the average of
-    the two one-sided derivatives (as forward-mode autodiff of `evaluate` gives)."""
-    u = jnp.asarray(u, jnp.float32)
-    n = path.num_waypoints
-    k = jnp.clip(jnp.sum(path.u_waypoints <= u) - 1, 0, n - 2)
-    left = jnp.clip(k, 1, n - 2)
-    right = jnp.clip(k + 1, 1, n - 2)
-    span = path.u_waypoints[k + 1] - path.u_waypoints[k]
-    safe = jnp.where(span > 0, span, 1.0)
-    raw = (u - path.u_waypoints[k]) / safe
-    mu_r = jnp.clip(raw, 0.0, 1.0)
-    inside = (raw > 0.0) & (raw < 1.0)
-    on_end = (raw == 0.0) | (raw == 1.0)
-    dmu = jnp.where(inside, 1.0, jnp.where(on_end, 0.5, 0.0)) / safe
-    pl, dl, ddl = _quadratic(path, left, u)
-    pr, dr, ddr = _quadratic(path, right, u)
-    mu_f = 1.0 - mu_r
-    pos = mu_f * pl + mu_r * pr
-    d1 = mu_f * dl + mu_r * dr + dmu * (pr - pl)
-    d2 = mu_f * ddl + mu_r * ddr + 2.0 * dmu * (dr - dl)
-    return pos, d1, d2
-
-
 def frame_from_derivatives(d1: jax.Array, d2: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
     """Unit tangent, normal and binormal from dP/du, d2P/du2 (thesis 3.3.1; ERRATA re-orthogonalisation).
 
@@ -154,18 +124,18 @@ def frame_from_derivatives(d1: jax.Array, d2: jax.Array) -> tuple[jax.Array, jax
     frame is always orthonormal and finite.
     """
     eps = 1e-9
-    t = d1 / jnp.maximum(jnp.linalg.norm(d1), eps)
-    n_raw = d2 / jnp.maximum(jnp.linalg.norm(d2), eps)
-    tn = jnp.cross(t, n_raw)
-    degenerate = jnp.linalg.norm(tn) < 1e-6
+    t = d1 / jnp.maximum(vec3.norm(d1), eps)
+    n_raw = d2 / jnp.maximum(vec3.norm(d2), eps)
+    tn = vec3.cross(t, n_raw)
+    degenerate = vec3.norm(tn) < 1e-6
     # fallback normal: horizontal, perpendicular to t
     horiz = jnp.array([-t[1], t[0], 0.0])
-    horiz = jnp.where(jnp.linalg.norm(horiz) < 1e-6, jnp.array([0.0, 1.0, 0.0]), horiz)
-    n_raw = jnp.where(degenerate, horiz / jnp.maximum(jnp.linalg.norm(horiz), eps), n_raw)
-    tn = jnp.cross(t, n_raw)
-    b = tn / jnp.maximum(jnp.linalg.norm(tn), eps)
-    tb = jnp.cross(t, b)
-    n = -tb / jnp.maximum(jnp.linalg.norm(tb), eps)
+    horiz = jnp.where(vec3.norm(horiz) < 1e-6, jnp.array([0.0, 1.0, 0.0]), horiz)
+    n_raw = jnp.where(degenerate, horiz / jnp.maximum(vec3.norm(horiz), eps), n_raw)
+    tn = vec3.cross(t, n_raw)
+    b = tn / jnp.maximum(vec3.norm(tn), eps)
+    tb = vec3.cross(t, b)
+    n = -tb / jnp.maximum(vec3.norm(tb), eps)
     return t, n, b
 
 
@@ -212,6 +182,18 @@ def _newton(eval_fn, position: jax.Array, u: jax.Array, lo, hi, iterations: int)
     return jax.lax.fori_loop(0, iterations, body, u, unroll=True)
 
 
+def nearest_sample(us: jax.Array, d2: jax.Array) -> jax.Array:
+    """``us[argmin(d2)]`` for a handful of samples (the first of equal minima), as a chain of comparisons and
+    selects: under vmap XLA:CPU runs an argmin (a reduction over (value, index) pairs) several times slower
+    than these elementwise operations, which fuse with their neighbours (issue 14)."""
+    best_u, best_d = us[0], d2[0]
+    for i in range(1, us.shape[0]):
+        better = d2[i] < best_d
+        best_u = jnp.where(better, us[i], best_u)
+        best_d = jnp.where(better, d2[i], best_d)
+    return best_u
+
+
 def closest_u_global(path: Path, position: jax.Array, samples: int = 256, iterations: int = 3) -> jax.Array:
     """Global closest point: dense sampling over the whole path, then Newton refinement.
 
@@ -245,8 +227,7 @@ def closest_u_local(
     offsets = jnp.linspace(-back_m, ahead_m, samples)
     us = jnp.clip(u_prev + offsets, lo, hi)
     pts = jax.vmap(lambda s: eval_fn(s)[0])(us)
-    d2 = jnp.sum((pts - position) ** 2, axis=-1)
-    u0 = us[jnp.argmin(d2)]
+    u0 = nearest_sample(us, jnp.sum((pts - position) ** 2, axis=-1))
     wlo = jnp.maximum(lo, u_prev - back_m)
     whi = jnp.minimum(hi, u_prev + ahead_m)
     return _newton(eval_fn, position, u0, wlo, whi, iterations)
@@ -279,8 +260,8 @@ def lateral_frame(tangent: jax.Array) -> tuple[jax.Array, jax.Array]:
 
     Falls back to h = world y when the tangent is vertical (random paths climb at most 45 degrees)."""
     z = jnp.array([0.0, 0.0, 1.0], tangent.dtype)
-    h = jnp.cross(z, tangent)
-    norm = jnp.linalg.norm(h)
+    h = vec3.cross(z, tangent)
+    norm = vec3.norm(h)
     h = jnp.where(norm > 1e-6, h / jnp.maximum(norm, 1e-9), jnp.array([0.0, 1.0, 0.0], tangent.dtype))
-    v = jnp.cross(tangent, h)
-    return h, v / jnp.maximum(jnp.linalg.norm(v), 1e-9)
+    v = vec3.cross(tangent, h)
+    return h, v / jnp.maximum(vec3.norm(v), 1e-9)

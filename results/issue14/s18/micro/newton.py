@@ -108,6 +108,7 @@ VARIANTS = {
         lambda p, x, u0, lo, hi, it: jvp_newton(lambda s: qpath.evaluate(p, s), x, u0, lo, hi, it), p, x, u),
     "exact derivatives": lambda p, x, u: search(
         lambda p, x, u0, lo, hi, it: exact_newton(lambda s: qpath.evaluate_blended(p, s), x, u0, lo, hi, it), p, x, u),
+    "quadjax.path.closest_u": lambda p, x, u: qpath.closest_u(p, x, u),
     "3 samples, exact": lambda p, x, u: search(
         lambda p, x, u0, lo, hi, it: exact_newton(lambda s: qpath.evaluate_blended(p, s), x, u0, lo, hi, it), p, x, u,
         samples=3),
