@@ -399,7 +399,7 @@ class QuadEnv:
             pos = quad_new[0:3]
             u_path_new = qpath.closest_u(path, pos, u_path)
             dist = vec3.norm(qpath.evaluate(path, u_path_new)[0] - pos)
-            clearance = jnp.min(jnp.where(world.mask, vec3.norm(centers - pos) - world.radii, jnp.inf))
+            clearance = qlidar.chunked_min(jnp.where(world.mask, vec3.norm(centers - pos) - world.radii, jnp.inf))
             collided = clearance <= params.safety_radius_m
             success = (vec3.norm(pos - end_point) < params.success_radius_m) | (
                 (u_path_new >= path.length - params.end_tolerance_m) & (dist <= params.end_offset_max_m)

@@ -43,6 +43,28 @@ def body_frame(position: jax.Array, euler: jax.Array, points: jax.Array) -> tupl
     return tuple(d[:, 0] * rot[0][k] + d[:, 1] * rot[1][k] + d[:, 2] * rot[2][k] for k in range(3))
 
 
+MIN_CHUNK = 16  # `chunked_min`: the sphere slots are reduced in groups of at most this many
+
+
+def chunked_min(x: jax.Array) -> jax.Array:
+    """``jnp.min(x, axis=-1, initial=inf)``, the same numbers, computed as the elementwise minimum of groups of
+    MIN_CHUNK entries and then a minimum over MIN_CHUNK. XLA:CPU rewrites a reduction over more than 32 entries
+    into a reduce-window and a reduce that no longer fuse with the elementwise work producing ``x`` (and folds
+    a reduction of a reshape back into one): for the LiDAR over 128 sphere slots that wrote the (rays, slots)
+    array out and read it back (issue 14). A minimum is exact in any order."""
+    k = x.shape[-1]
+    if k <= MIN_CHUNK:
+        return jnp.min(x, axis=-1, initial=jnp.inf)
+    groups = -(-k // MIN_CHUNK)
+    pad = groups * MIN_CHUNK - k
+    if pad:
+        x = jnp.concatenate([x, jnp.full((*x.shape[:-1], pad), jnp.inf, x.dtype)], axis=-1)
+    y = x[..., :MIN_CHUNK]
+    for g in range(1, groups):
+        y = jnp.minimum(y, x[..., g * MIN_CHUNK:(g + 1) * MIN_CHUNK])
+    return jnp.min(y, axis=-1, initial=jnp.inf)
+
+
 def ray_sphere_distances(
     position: jax.Array,
     euler: jax.Array,
@@ -54,18 +76,39 @@ def ray_sphere_distances(
 
     Rays start at the quadcopter's centre; a ray starting inside a sphere measures 0.
     """
-    dirs = ray_directions_body().reshape(-1, 3)  # (R, 3), a NumPy constant
-    rel = body_frame(position, euler, centers)  # (K, 3 components)
-    # (R, K) projection of the centre on the ray, as broadcast products: a dot here is a separate XLA:CPU
-    # thunk that writes the (R, K) array out, where these products fuse into the loop that reduces it (issue 14)
-    b = dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
-    c2 = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - radii**2  # (K,) |oc|^2 - r^2 (<= 0: inside)
+    b, c2 = _ray_projections(position, euler, centers, radii)
     disc = b * b - c2[None, :]
     sq = jnp.sqrt(jnp.maximum(disc, 0.0))
     t_near = b - sq
     inside = c2[None, :] <= 0.0
     hit = (disc >= 0.0) & (t_near >= 0.0) & mask[None, :]
     return jnp.where(inside & mask[None, :], 0.0, jnp.where(hit, t_near, jnp.inf))
+
+
+def _distinct_directions() -> np.ndarray:
+    """The scan's 197 distinct ray directions: one ray at each pole (elevation +-90 deg, where all 15 azimuth
+    columns point the same way) and the 13 x 15 rays between them, in that order (`_expand_distinct`)."""
+    dirs = ray_directions_body()
+    return np.concatenate([dirs[0, :1], dirs[1:-1].reshape(-1, 3), dirs[-1, :1]], axis=0)
+
+
+def _expand_distinct(d: jax.Array) -> jax.Array:
+    """(197,) per distinct ray -> the (15, 15) image (each pole's value in all of its row's columns)."""
+    rows = d[1:-1].reshape(NUM_ELEVATION - 2, NUM_AZIMUTH)
+    return jnp.concatenate([jnp.broadcast_to(d[0], (1, NUM_AZIMUTH)), rows,
+                            jnp.broadcast_to(d[-1], (1, NUM_AZIMUTH))], axis=0)
+
+
+def _ray_projections(position: jax.Array, euler: jax.Array, centers: jax.Array, radii: jax.Array,
+                     dirs: np.ndarray | None = None) -> tuple[jax.Array, jax.Array]:
+    """(R, K) projections b of the spheres' centres on the rays ``dirs`` (R, 3) (default: all 225 of the scan)
+    and (K,) |oc|^2 - r^2 (<= 0: inside)."""
+    dirs = ray_directions_body().reshape(-1, 3) if dirs is None else dirs  # a NumPy constant
+    rel = body_frame(position, euler, centers)  # (K, 3 components)
+    # broadcast products: a dot here is a separate XLA:CPU thunk that writes the (R, K) array out, where these
+    # products fuse into the loop that reduces it (issue 14)
+    b = dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
+    return b, rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - radii**2
 
 
 def ray_distances(
@@ -75,9 +118,23 @@ def ray_distances(
     radii: jax.Array,
     mask: jax.Array,
 ) -> jax.Array:
-    """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit."""
-    t = ray_sphere_distances(position, euler, centers, radii, mask)
-    return jnp.min(t, axis=-1, initial=jnp.inf).reshape(NUM_ELEVATION, NUM_AZIMUTH)
+    """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit.
+
+    The minimum over spheres of `ray_sphere_distances`, with the per-sphere parts taken out of the (rays,
+    spheres) loop: a masked slot gets c2 = inf (no ray hits it), and a sphere the quadcopter is inside reads 0 on
+    every ray. For a sphere outside (c2 > 0) whose ray meets it (disc >= 0), t_near =
+    b - sqrt(disc) >= 0 exactly when b >= 0 (sqrt of a rounded b^2 is |b| under round-to-nearest and sqrt is
+    monotone), so the test needs no t_near: the same numbers with fewer operations per pair. The rays are the
+    197 distinct directions (`_distinct_directions`; at each pole the 15 columns are one ray, up to float32's
+    cos(90 deg) = -4.4e-8), 12 % fewer pairs.
+    """
+    b, c2 = _ray_projections(position, euler, centers, radii, _distinct_directions())
+    inside = (c2 <= 0.0) & mask
+    c2 = jnp.where(mask & ~inside, c2, jnp.inf)
+    disc = b * b - c2[None, :]
+    t = jnp.where((disc >= 0.0) & (b >= 0.0), b - jnp.sqrt(jnp.maximum(disc, 0.0)), jnp.inf)
+    t = jnp.where(inside[None, :], 0.0, t)
+    return _expand_distinct(chunked_min(t))
 
 
 def visible_spheres(
@@ -91,7 +148,7 @@ def visible_spheres(
     """(K,) bool: the spheres that are the first hit of at least one ray within ``range_m`` -- what this scan
     shows of the world (a sphere between two rays, behind another sphere or out of range is not seen)."""
     t = ray_sphere_distances(position, euler, centers, radii, mask)
-    first = jnp.min(t, axis=-1, keepdims=True, initial=jnp.inf)
+    first = chunked_min(t)[:, None]
     return jnp.any((t <= first) & (t <= range_m), axis=0) & mask
 
 
