@@ -16,6 +16,7 @@ Nothing here assumes a platform: the same code runs on CPU, one GPU or several.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from typing import Any
 
@@ -24,8 +25,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from quadjax import ppo
-from quadjax.config import ConfigError
+from quadjax import ppo, program_cache
+from quadjax.config import ConfigError, to_dict
 from quadjax.devices import AXIS, check_divisible, initialize_distributed, make_mesh, put, to_host
 from quadjax.devices import put_replicated as qdev_put_replicated
 
@@ -108,11 +109,17 @@ class ScaledTrainer:
 
         if self.batched:
             run = jax.vmap(run, in_axes=(0, None))
-        compiled = (
-            jax.jit(run, in_shardings=(self.sharding, self.replicated), out_shardings=(self.sharding, self.replicated))
-            .lower(runner, self.env_params)
-            .compile()
-        )
+        if self.num_devices == 1 and jax.process_count() == 1:  # a rerun reads the traced program back
+            name = f"update{n}" + ("" if teach else "-untaught") + (f"-seeds{self.num_seeds}" if self.batched else "")
+            key = json.dumps(to_dict(self.trainer.config), sort_keys=True, default=str)
+            compiled = program_cache.compile_cached(run, (runner, self.env_params), name, key)
+        else:
+            compiled = (
+                jax.jit(run, in_shardings=(self.sharding, self.replicated),
+                        out_shardings=(self.sharding, self.replicated))
+                .lower(runner, self.env_params)
+                .compile()
+            )
         default = self.env_params
 
         def fn(r: ppo.RunnerState, env_params: Any = None):

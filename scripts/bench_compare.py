@@ -2,13 +2,15 @@
 earlier commit and of the working tree, alternately, and train.py's time to its first update on a warm cache.
 
     python scripts/bench_compare.py --base REV [--rounds 2] [--json results/issue14/compare.json] [--no-startup]
+        [--startup-rounds 1]
 
 The base revision is checked out into a temporary git worktree (removed afterwards) and run with this
 checkout's virtual environment, so both sides use the same packages. Rounds alternate base / head, so that a
 machine whose load drifts treats both alike; each figure is the median over rounds (each round's own figures
 are medians of repeats after a warm-up, `quadjax.benchmark`). The start-up time is the wall time from
-launching ``python train.py`` (default config, a fresh run directory) to its "setup took" line, run twice per
-side, the second (warm compilation cache) reported; the run is stopped there (SIGINT).
+launching ``python train.py`` (default config, a fresh run directory) to its "setup took" line: once per side to
+fill its cache, then ``--startup-rounds`` times per side alternately on the warm cache (median reported); each
+run is stopped there (SIGINT). ``--rounds 0`` times only the start-up.
 """
 
 from __future__ import annotations
@@ -61,6 +63,8 @@ def main() -> None:
     p.add_argument("--rounds", type=int, default=2)
     p.add_argument("--json", default=None)
     p.add_argument("--no-startup", action="store_true", help="skip train.py's time to its first update")
+    p.add_argument("--startup-rounds", type=int, default=1,
+                   help="warm start-ups timed per side, alternately (after one that fills each side's cache)")
     a = p.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(tmp) / "base"
@@ -74,23 +78,26 @@ def main() -> None:
                     runs[name].append(bench_all(tree))
                     print(f"round {r + 1} {name}: " + ", ".join(f"{k} {runs[name][-1][k]:,.0f}" for k in KEYS),
                           flush=True)
-            startup = {}
+            startup, startups = {}, {"base": [], "head": []}
             if not a.no_startup:
                 for name, tree in sides.items():
-                    cache = Path(tmp) / f"cache_{name}"
-                    startup_s(tree, cache)  # fills the cache
-                    startup[name] = startup_s(tree, cache)
-                    print(f"{name}: train.py at its first update after {startup[name]:.1f} s (warm cache)", flush=True)
+                    startup_s(tree, Path(tmp) / f"cache_{name}")  # fills the cache
+                for _ in range(a.startup_rounds):
+                    for name, tree in sides.items():
+                        startups[name].append(startup_s(tree, Path(tmp) / f"cache_{name}"))
+                        print(f"{name}: train.py at its first update after {startups[name][-1]:.1f} s (warm cache)",
+                              flush=True)
+                startup = {name: statistics.median(v) for name, v in startups.items()}
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=REPO, capture_output=True)
     result = {"base": a.base, "head": subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
                                                     text=True).stdout.strip(),
-              "rounds": a.rounds, "device": runs["head"][-1]["device"], "runs": runs}
-    for k in KEYS:
+              "rounds": a.rounds, "device": runs["head"][-1]["device"] if runs["head"] else "1 x cpu", "runs": runs}
+    for k in KEYS if a.rounds else ():
         b, h = (statistics.median(x[k] for x in runs[name]) for name in ("base", "head"))
         result[k] = {"base": b, "head": h, "ratio": h / b}
     if startup:
-        result["startup_s"] = {**startup, "ratio": startup["head"] / startup["base"]}
+        result["startup_s"] = {**startup, "ratio": startup["head"] / startup["base"], "runs": startups}
     print(json.dumps({k: v for k, v in result.items() if k != "runs"}, indent=1))
     if a.json:
         Path(a.json).parent.mkdir(parents=True, exist_ok=True)

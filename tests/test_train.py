@@ -21,7 +21,7 @@ import yaml
 from train_support import REPO, SMOKE, train_script
 
 from quadjax import checkpoint as ckpt
-from quadjax import ppo, scaling, training
+from quadjax import ppo, program_cache, scaling, training
 from quadjax.config import ConfigError, TrainConfig, from_dict, load_yaml, parse_train_args, to_dict
 from quadjax.evaluation import make_policy_evaluator
 from quadjax.normalization import normalize_obs
@@ -249,6 +249,8 @@ def test_train_py_writes_a_run_and_resumes_bit_identically(smoke_run, tmp_path, 
     assert [r["update"] for r in rows] == [1, 2, 3]
     assert [r["agent_steps"] for r in rows] == [1024, 2048, 3072]
     assert rows[0]["sim_steps"] == 10240 and rows[-1]["agent_steps_per_s"] > 0
+    # train.py kept its traced update program (quadjax.program_cache): a rerun reads it instead of tracing
+    assert list((Path(jax.config.jax_compilation_cache_dir) / program_cache.SUBDIR).glob("update1-*.jaxexport"))
     assert sum(r["episodes"] for r in rows) > 0 and all(
         k in rows[-1] for k in ("episode_return", "success_rate", "collision_rate", "timeout_rate", "ape_m",
                                 "loss_policy", "loss_value", "loss_entropy")
