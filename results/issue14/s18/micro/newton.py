@@ -1,10 +1,12 @@
-"""Micro-benchmark: the closest-point search's Newton steps with forward-mode autodiff (jvp of jvp, as
-`quadjax.path._newton` did) against the blended curve's derivatives written out (one evaluation per step).
+"""Micro-benchmark (issue 14, session 18): the closest-point search's Newton steps with forward-mode autodiff
+(jvp of jvp, as `quadjax.path._newton` does) against the blended curve's derivatives written out (one evaluation
+per step, `evaluate_blended` below), fewer samples, and `quadjax.path.closest_u` as it is.
 
     python results/issue14/s18/micro/newton.py
 
-512 random 7-waypoint paths, 1,000 chained warm-started projections, each variant compiled and warmed up, then all timed in turn 7 times (min and median);
-prints each variant's time and its largest difference in u from the autodiff one.
+512 random 7-waypoint paths, 1,000 chained warm-started projections; each variant compiled and warmed up, then
+all timed in turn 7 times (min and median); prints each variant's time and its largest difference in u from
+the autodiff one.
 """
 
 from __future__ import annotations
@@ -90,6 +92,25 @@ def alternate(variants: dict, rounds: int = 7):
     return {name: (min(ts), float(np.median(ts))) for name, ts in times.items()}, results
 
 
+def evaluate_blended(path, u):
+    """P(u) of eq 2.25 and its exact derivatives, membership functions included (mu_r' = 1 / span inside a
+    segment, 1 / (2 span) on its ends, as forward-mode autodiff of `quadjax.path.evaluate` gives, 0 outside)."""
+    u = jnp.asarray(u, jnp.float32)
+    n = path.num_waypoints
+    k = jnp.clip(jnp.sum(path.u_waypoints <= u) - 1, 0, n - 2)
+    left, right = jnp.clip(k, 1, n - 2), jnp.clip(k + 1, 1, n - 2)
+    span = path.u_waypoints[k + 1] - path.u_waypoints[k]
+    safe = jnp.where(span > 0, span, 1.0)
+    raw = (u - path.u_waypoints[k]) / safe
+    mu_r = jnp.clip(raw, 0.0, 1.0)
+    dmu = jnp.where((raw > 0.0) & (raw < 1.0), 1.0, jnp.where((raw == 0.0) | (raw == 1.0), 0.5, 0.0)) / safe
+    pl, dl, ddl = qpath._quadratic(path, left, u)
+    pr, dr, ddr = qpath._quadratic(path, right, u)
+    mu_f = 1.0 - mu_r
+    return (mu_f * pl + mu_r * pr, mu_f * dl + mu_r * dr + dmu * (pr - pl),
+            mu_f * ddl + mu_r * ddr + 2.0 * dmu * (dr - dl))
+
+
 def exact_newton(eval_fn, position, u, lo, hi, iterations):
     def body(_, u):
         pos, d1, d2 = eval_fn(u)
@@ -107,13 +128,13 @@ VARIANTS = {
     "jvp newton (reference)": lambda p, x, u: search(
         lambda p, x, u0, lo, hi, it: jvp_newton(lambda s: qpath.evaluate(p, s), x, u0, lo, hi, it), p, x, u),
     "exact derivatives": lambda p, x, u: search(
-        lambda p, x, u0, lo, hi, it: exact_newton(lambda s: qpath.evaluate_blended(p, s), x, u0, lo, hi, it), p, x, u),
+        lambda p, x, u0, lo, hi, it: exact_newton(lambda s: evaluate_blended(p, s), x, u0, lo, hi, it), p, x, u),
     "quadjax.path.closest_u": lambda p, x, u: qpath.closest_u(p, x, u),
     "3 samples, exact": lambda p, x, u: search(
-        lambda p, x, u0, lo, hi, it: exact_newton(lambda s: qpath.evaluate_blended(p, s), x, u0, lo, hi, it), p, x, u,
+        lambda p, x, u0, lo, hi, it: exact_newton(lambda s: evaluate_blended(p, s), x, u0, lo, hi, it), p, x, u,
         samples=3),
     "no samples (from u_prev), exact": lambda p, x, u: exact_newton(
-        lambda s: qpath.evaluate_blended(p, s), x, u, jnp.maximum(0.0, u - 1.0), jnp.minimum(p.length, u + 3.0), 2),
+        lambda s: evaluate_blended(p, s), x, u, jnp.maximum(0.0, u - 1.0), jnp.minimum(p.length, u + 3.0), 2),
 }
 if __name__ == "__main__":
     times, results = alternate(VARIANTS)
