@@ -26,24 +26,7 @@ u0 = jnp.full((N,), 10.0)
 pos0 = jax.vmap(lambda p, u: qpath.evaluate(p, u)[0])(paths, u0) + 0.5
 
 
-def jvp_newton(eval_fn, position, u, lo, hi, iterations):
-    def pos_fn(s):
-        return eval_fn(s)[0]
-
-    def d1_fn(s):
-        return jax.jvp(pos_fn, (s,), (jnp.ones_like(s),))[1]
-
-    def body(_, u):
-        pos, d1 = jax.jvp(pos_fn, (u,), (jnp.ones_like(u),))
-        d2 = jax.jvp(d1_fn, (u,), (jnp.ones_like(u),))[1]
-        r = pos - position
-        g = jnp.dot(r, d1)
-        h = jnp.dot(d1, d1) + jnp.dot(r, d2)
-        h = jnp.where(h > 1e-6, h, jnp.maximum(jnp.dot(d1, d1), 1e-6))
-        step = jnp.clip(g / h, -2.0, 2.0)
-        return jnp.clip(u - step, lo, hi)
-
-    return jax.lax.fori_loop(0, iterations, body, u, unroll=True)
+jvp_newton = qpath._newton  # the reference: quadjax's own Newton steps (jvp of jvp)
 
 
 def search(newton, p, x, u, samples=5, iterations=2, back_m=1.0, ahead_m=3.0):
