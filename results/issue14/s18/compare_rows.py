@@ -1,0 +1,18 @@
+"""Session 18's seed-1 run (runs/s18_s1, default config, this session's code) against session 15's seed-1 run of
+the same config (results/issue11/s15/sphdh1_all_s*.json): success / collision per scenario, both evaluation
+seeds (issue 14's learning check). python results/issue14/s18/compare_rows.py"""
+
+import json
+from pathlib import Path
+
+R = Path(__file__).resolve().parents[3] / "results"
+for seed in (12345, 31337):
+    old = json.loads((R / f"issue11/s15/sphdh1_all_s{seed}.json").read_text())
+    new = json.loads((R / f"issue14/s18/s18_s1_all_s{seed}.json").read_text())
+    print(f"evaluation seed {seed}: scenario success old / new (collision old / new)")
+    rows = lambda d: {r["scenario"]: r for r in (d["rows"] if isinstance(d, dict) and "rows" in d else d)}  # noqa: E731
+    o, n = rows(old), rows(new)
+    for name in o:
+        if name in n:
+            print(f"  {name:12s} {o[name]['success_rate']:.2f} / {n[name]['success_rate']:.2f}"
+                  f"  ({o[name]['collision_rate']:.2f} / {n[name]['collision_rate']:.2f})")
