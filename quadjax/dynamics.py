@@ -50,7 +50,7 @@ def body_to_world(euler: jax.Array, v: jax.Array) -> jax.Array:
 
 
 def world_to_body(euler: jax.Array, v: jax.Array) -> jax.Array:
-    """R(Theta)^T v for a world-frame vector ``v`` (3,), the same as ``rotation_matrix(euler).T @ v``."""
+    """R(Theta)^T v for a world-frame vector ``v`` (3, ...) (components first), as ``rotation_matrix(euler).T @ v``."""
     rows = rotation_rows(euler)
     return _rows_times(tuple(zip(*rows, strict=True)), v)
 

@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from quadjax.dynamics import rotation_matrix, rotation_rows
+from quadjax.dynamics import rotation_matrix, world_to_body
 
 NUM_ELEVATION = 15
 NUM_AZIMUTH = 15
@@ -36,11 +36,9 @@ def ray_directions_body() -> np.ndarray:
     return np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1).astype(np.float32)
 
 
-def body_frame(position: jax.Array, euler: jax.Array, points: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """R^T (p - position) of world-frame ``points`` (K, 3), as its three body-frame components (K,) each."""
-    rot = rotation_rows(euler)
-    d = points - position
-    return tuple(d[:, 0] * rot[0][k] + d[:, 1] * rot[1][k] + d[:, 2] * rot[2][k] for k in range(3))
+def body_frame(position: jax.Array, euler: jax.Array, points: jax.Array) -> jax.Array:
+    """R^T (p - position) of world-frame ``points`` (K, 3), as its three body-frame components: (3, K)."""
+    return world_to_body(euler, (points - position).T)
 
 
 MIN_CHUNK = 16  # `chunked_min`: the sphere slots are reduced in groups of at most this many

@@ -17,11 +17,6 @@ def dot(a: jax.Array, b: jax.Array) -> jax.Array:
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
-def sq_norm(v: jax.Array) -> jax.Array:
-    """|v|^2 over the last axis (3 entries)."""
-    return dot(v, v)
-
-
 def norm(v: jax.Array) -> jax.Array:
     """|v| over the last axis (3 entries)."""
     return jnp.sqrt(dot(v, v))
