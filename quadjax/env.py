@@ -381,6 +381,7 @@ class QuadEnv:
         time_limit = jnp.round(world.time_limit_scale * params.max_sim_steps).astype(jnp.int32)
 
         true_quad = params.quad if perturbed is None else perturbed.quad  # the controller keeps params.quad
+        reach2 = jnp.where(world.mask, jnp.square(world.radii + params.safety_radius_m), -jnp.inf)
         dt = params.quad.dt_s
 
         def substep(carry, sub_key):
@@ -399,8 +400,9 @@ class QuadEnv:
             pos = quad_new[0:3]
             u_path_new = qpath.closest_u(path, pos, u_path)
             dist = vec3.norm(qpath.evaluate(path, u_path_new)[0] - pos)
-            clearance = qlidar.chunked_min(jnp.where(world.mask, vec3.norm(centers - pos) - world.radii, jnp.inf))
-            collided = clearance <= params.safety_radius_m
+            # |c - p| - r <= safety  <=>  |c - p|^2 <= (r + safety)^2: no square root per slot (issue 14)
+            rel = centers - pos
+            collided = qlidar.chunked_min(vec3.dot(rel, rel) - reach2) <= 0.0
             success = (vec3.norm(pos - end_point) < params.success_radius_m) | (
                 (u_path_new >= path.length - params.end_tolerance_m) & (dist <= params.end_offset_max_m)
             )

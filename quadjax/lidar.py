@@ -44,22 +44,27 @@ def body_frame(position: jax.Array, euler: jax.Array, points: jax.Array) -> jax.
 MIN_CHUNK = 16  # `chunked_min`: the sphere slots are reduced in groups of at most this many
 
 
-def chunked_min(x: jax.Array) -> jax.Array:
+def chunked_min(x: jax.Array, nan_free: bool = False, chunk: int = MIN_CHUNK) -> jax.Array:
     """``jnp.min(x, axis=-1, initial=inf)``, the same numbers, computed as the elementwise minimum of groups of
-    MIN_CHUNK entries and then a minimum over MIN_CHUNK. XLA:CPU rewrites a reduction over more than 32 entries
+    ``chunk`` entries and then a minimum over ``chunk``. XLA:CPU rewrites a reduction over more than 32 entries
     into a reduce-window and a reduce that no longer fuse with the elementwise work producing ``x`` (and folds
     a reduction of a reshape back into one): for the LiDAR over 128 sphere slots that wrote the (rays, slots)
-    array out and read it back (issue 14). A minimum is exact in any order."""
+    array out and read it back (issue 14). A minimum is exact in any order.
+
+    ``nan_free=True`` promises that ``x`` holds no NaN: the groups are then combined by compare-and-select,
+    which compiles to one vector minimum instruction, where XLA's NaN-propagating minimum takes three more
+    (a compare for NaN, a blend, a move) on the chain of dependent minima."""
     k = x.shape[-1]
-    if k <= MIN_CHUNK:
+    if k <= chunk:
         return jnp.min(x, axis=-1, initial=jnp.inf)
-    groups = -(-k // MIN_CHUNK)
-    pad = groups * MIN_CHUNK - k
+    groups = -(-k // chunk)
+    pad = groups * chunk - k
     if pad:
         x = jnp.concatenate([x, jnp.full((*x.shape[:-1], pad), jnp.inf, x.dtype)], axis=-1)
-    y = x[..., :MIN_CHUNK]
+    y = x[..., :chunk]
     for g in range(1, groups):
-        y = jnp.minimum(y, x[..., g * MIN_CHUNK:(g + 1) * MIN_CHUNK])
+        xg = x[..., g * chunk:(g + 1) * chunk]
+        y = jnp.where(xg < y, xg, y) if nan_free else jnp.minimum(y, xg)
     return jnp.min(y, axis=-1, initial=jnp.inf)
 
 
@@ -97,16 +102,20 @@ def _expand_distinct(d: jax.Array) -> jax.Array:
                             jnp.broadcast_to(d[-1], (1, NUM_AZIMUTH))], axis=0)
 
 
+def _projections(rel: jax.Array, dirs: np.ndarray) -> jax.Array:
+    """(R, K) projections b of body-frame points ``rel`` (3 components, K) on the rays ``dirs`` (R, 3)."""
+    # broadcast products: a dot here is a separate XLA:CPU thunk that writes the (R, K) array out, where these
+    # products fuse into the loop that reduces it (issue 14)
+    return dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
+
+
 def _ray_projections(position: jax.Array, euler: jax.Array, centers: jax.Array, radii: jax.Array,
                      dirs: np.ndarray | None = None) -> tuple[jax.Array, jax.Array]:
     """(R, K) projections b of the spheres' centres on the rays ``dirs`` (R, 3) (default: all 225 of the scan)
     and (K,) |oc|^2 - r^2 (<= 0: inside)."""
     dirs = ray_directions_body().reshape(-1, 3) if dirs is None else dirs  # a NumPy constant
     rel = body_frame(position, euler, centers)  # (K, 3 components)
-    # broadcast products: a dot here is a separate XLA:CPU thunk that writes the (R, K) array out, where these
-    # products fuse into the loop that reduces it (issue 14)
-    b = dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
-    return b, rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - radii**2
+    return _projections(rel, dirs), rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - radii**2
 
 
 def ray_distances(
@@ -118,21 +127,29 @@ def ray_distances(
 ) -> jax.Array:
     """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit.
 
-    The minimum over spheres of `ray_sphere_distances`, with the per-sphere parts taken out of the (rays,
-    spheres) loop: a masked slot gets c2 = inf (no ray hits it), and a sphere the quadcopter is inside reads 0 on
-    every ray. For a sphere outside (c2 > 0) whose ray meets it (disc >= 0), t_near =
-    b - sqrt(disc) >= 0 exactly when b >= 0 (sqrt of a rounded b^2 is |b| under round-to-nearest and sqrt is
-    monotone), so the test needs no t_near: the same numbers with fewer operations per pair. The rays are the
-    197 distinct directions (`_distinct_directions`; at each pole the 15 columns are one ray, up to float32's
+    The minimum over spheres of `ray_sphere_distances`, the same numbers with less work per (ray, sphere)
+    pair (issue 14): t = b - sqrt(b^2 - c2) is kept where t >= 0. That one compare is the whole hit test for a
+    sphere outside the quadcopter (c2 > 0): a line that misses it gives sqrt of a negative number, NaN, which
+    fails the compare; a sphere behind (b < 0) gives t <= b < 0; and for b >= 0, sqrt of the rounded
+    b^2 - c2 <= b^2 is at most |b| (sqrt is monotone and exact on b^2), so t >= 0. An empty slot gets
+    c2 = inf, hence NaN, hence no hit. A sphere the quadcopter is inside (c2 <= 0) makes every ray read 0,
+    which is applied to the per-ray minimum rather than to every pair. The rays are the 197 distinct
+    directions (`_distinct_directions`; at each pole the 15 columns are one ray, up to float32's
     cos(90 deg) = -4.4e-8), 12 % fewer pairs.
     """
-    b, c2 = _ray_projections(position, euler, centers, radii, _distinct_directions())
-    inside = (c2 <= 0.0) & mask
-    c2 = jnp.where(mask & ~inside, c2, jnp.inf)
-    disc = b * b - c2[None, :]
-    t = jnp.where((disc >= 0.0) & (b >= 0.0), b - jnp.sqrt(jnp.maximum(disc, 0.0)), jnp.inf)
-    t = jnp.where(inside[None, :], 0.0, t)
-    return _expand_distinct(chunked_min(t))
+    rel = body_frame(position, euler, centers)
+    b = _projections(rel, _distinct_directions())
+    # c2 = |oc|^2 - r^2 (inf for an empty slot) as a sum over a stacked axis rather than as the expression
+    # `_ray_projections` writes: the same numbers, and XLA:CPU then compiles the pair loop below 1.3-1.4x faster
+    # (16 and 128 slots, `scripts/trace_fusions.py`; docs/performance.md "Session 19")
+    c2 = jnp.sum(jnp.stack([rel[0] * rel[0], rel[1] * rel[1], rel[2] * rel[2],
+                            jnp.where(mask, -(radii**2), jnp.inf)]), axis=0)
+    inside = chunked_min(jnp.where(mask & (c2 <= 0.0), 0.0, jnp.inf))  # 0 inside some sphere, else inf
+    t = b - jnp.sqrt(b * b - c2[None, :])
+    t = jnp.where(t >= 0.0, t, jnp.inf)
+    # groups of 8 for 16 slots, of 16 above: the grouping LLVM vectorises best at each size (session 19)
+    chunk = 8 if t.shape[-1] <= MIN_CHUNK else MIN_CHUNK
+    return _expand_distinct(jnp.minimum(chunked_min(t, nan_free=True, chunk=chunk), inside))
 
 
 def visible_spheres(

@@ -302,6 +302,36 @@ def test_matches_brute_force_ray_march(seed):
     assert np.all(got[ok] >= marched[ok] - 1e-5)
 
 
+@pytest.mark.parametrize("slots, spheres", [(16, 12), (128, 100)])
+def test_many_sphere_slots_match_numpy_and_the_per_pair_minimum(slots, spheres):
+    """The slot counts of the named scenarios (16; dead_end's 128), whose minima over the slots run in groups
+    (`lidar.chunked_min`, 8 or 16 entries): a random crowd of spheres around the quadcopter, some masked, against
+    the float64 analytic scan and, to float32 rounding, against the minimum of the per-pair distances; and a
+    quadcopter inside one of the crowd's spheres reads 0 on every ray."""
+    rng = np.random.default_rng(slots)
+    position = np.float32(rng.uniform(-2, 2, 3)).astype(np.float64)
+    euler = np.float32([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-np.pi, np.pi)]).astype(np.float64)
+    directions = rng.normal(size=(slots, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    centers = np.float32(position + directions * rng.uniform(6, 24, (slots, 1))).astype(np.float64)
+    radii = np.float32(rng.uniform(1.0, 5.0, slots)).astype(np.float64)
+    mask = np.zeros(slots, bool)
+    mask[rng.choice(slots, spheres, replace=False)] = True  # used slots spread over every group of slots
+    args = [jnp.asarray(x, jnp.float32) for x in (position, euler, centers, radii)] + [jnp.asarray(mask)]
+    got = np.asarray(distances_jit(*args), np.float64)
+    expected = np_analytic_scan(position, euler, centers, radii, mask)
+    ok = ~grazing_rays(position, euler, centers, radii, mask, tol_m=1e-3)
+    assert np.count_nonzero(expected[ok]) >= 15  # a crowded scan
+    np.testing.assert_allclose(np_closeness(got)[ok], expected[ok], atol=5e-5)
+    per_pair = np.asarray(jax.jit(lidar.ray_sphere_distances)(*args)).min(axis=1).reshape(15, 15)
+    rows = slice(1, -1)  # the pole rows are one ray each in ray_distances (cos 90 deg = -4.4e-8 apart)
+    np.testing.assert_allclose(got[rows], per_pair[rows], rtol=1e-5)  # two compilations: float32 rounding
+    inside = centers.copy()
+    inside[np.flatnonzero(mask)[-1]] = position  # the last used slot
+    args_in = [jnp.asarray(x, jnp.float32) for x in (position, euler, inside, radii)] + [jnp.asarray(mask)]
+    np.testing.assert_array_equal(np.asarray(distances_jit(*args_in)), 0.0)
+
+
 def test_vmap_over_quadcopters_matches_loop():
     rng = np.random.default_rng(7)
     positions = rng.uniform(-5, 5, (6, 3)).astype(np.float32)
