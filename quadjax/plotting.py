@@ -155,7 +155,7 @@ def flight_animation(
     The flight is episode 0 of a batch of ``episodes`` (the same episode for any batch size: keys are split
     prefix-stably), so with the default 5 it is the rollout program `scenario_figures` compiles, not another.
     """
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from PIL import Image
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -200,10 +200,25 @@ def flight_animation(
         title.set_text(f"{name}: t = {0.1 * (i + 1):.1f} s, outcome: {outcome}")
         return line, dot, img, title
 
-    anim = FuncAnimation(fig, update, frames=len(idx), blit=False)
-    f = out_dir / f"{name}_flight.gif"
-    anim.save(f, writer=PillowWriter(fps=10))
+    # The static parts (axes, path, spheres, colour bar) are drawn once; each frame restores them and draws only
+    # the four moving artists over them (matplotlib's animation writers redraw the whole figure every frame,
+    # ~0.25 s a frame here).
+    moving = (line, dot, img, title)
+    for artist in moving:
+        artist.set_animated(True)
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)
+    frames = []
+    for k in range(len(idx)):
+        update(k)
+        fig.canvas.restore_region(background)
+        for artist in moving:
+            fig.draw_artist(artist)
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        frames.append(Image.fromarray(rgba[..., :3].copy()))
     plt.close(fig)
+    f = out_dir / f"{name}_flight.gif"
+    frames[0].save(f, save_all=True, append_images=frames[1:], duration=100, loop=0)
     return f
 
 

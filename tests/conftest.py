@@ -9,8 +9,19 @@ import json
 import os
 import pathlib
 
-import jax
-import pytest
+# Compilation is most of the suite's time on a fresh clone (CI), and most of an XLA:CPU compilation is LLVM
+# optimising the machine code. The suite therefore compiles with LLVM's -O0 backend: XLA's own optimisation of
+# the program (fusion, simplification) is the same as in production, the code runs slower but the tests' programs
+# are small. The numbers are IEEE float32 either way; the instructions chosen (fused multiply-adds among them) may
+# round differently, as a different CPU does, which the tests' tolerances are written for. Subprocesses (train.py,
+# evaluate.py) inherit the flag. QUADJAX_TEST_BACKEND_OPT=default tests with the production compiler settings.
+OPT_FLAG = "--xla_backend_optimization_level=0"
+if os.environ.get("QUADJAX_TEST_BACKEND_OPT") != "default" and "xla_backend_optimization_level" not in os.environ.get(
+        "XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {OPT_FLAG}".strip()
+
+import jax  # noqa: E402
+import pytest  # noqa: E402
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
 # The original implementation's reference values (copied from ../shared/spec/vectors so the suite never

@@ -284,6 +284,11 @@ def test_escape_planner_equals_the_plain_plan_wherever_a_corridor_is_free():
     np.testing.assert_array_equal(np.asarray(off_escape)[free], np.asarray(off_plain)[free])
 
 
+# compiled once for the 520 calls below (eagerly, each call traced its scan again: ~25 s per slope)
+widest_jit = jax.jit(planner.widest_values, static_argnums=(1,))
+trace_jit = jax.jit(planner.trace_corridor, static_argnums=(4, 5))
+
+
 @pytest.mark.parametrize("slope", [0.0, 0.8])
 def test_peak_label_is_the_traces_first_chebyshev_peak_where_the_detour_is_steep(slope):
     """`trace_corridor` with ``peak``: the plain trace's cell at every slice (traced to that slice as the lookahead,
@@ -300,11 +305,10 @@ def test_peak_label_is_the_traces_first_chebyshev_peak_where_the_detour_is_steep
         cost = rng.normal(size=(S, G, G)).astype(np.float32)
         if trial % 2:  # a wall from slice 6 on that leaves only the grid's edge: a steep detour
             cost[6:, 1:, :] = -5.0
-        w = planner.widest_values(jnp.asarray(cost), 1)
+        w = widest_jit(jnp.asarray(cost), 1)
         start = (jnp.int32(half), jnp.int32(half))
         steps = int(rng.integers(1, 4))
-        cells = [tuple(int(c) for c in planner.trace_corridor(w, start, jnp.int32(s), pen, 1)[:2])
-                 for s in range(S)]
+        cells = [tuple(int(c) for c in trace_jit(w, start, jnp.int32(s), pen, 1)[:2]) for s in range(S)]
         cheb = [max(abs(a - half), abs(b - half)) for a, b in cells]
         peak = steps
         for s in range(steps + 1, S):
@@ -316,7 +320,7 @@ def test_peak_label_is_the_traces_first_chebyshev_peak_where_the_detour_is_steep
         urgent = moved >= slope * peak
         want = (cells[peak], peak) if urgent else (cells[steps], steps)
         kinds["urgent" if urgent and peak != steps else "lazy"] += 1
-        ix, iy, value, at = planner.trace_corridor(w, start, jnp.int32(steps), pen, 1, True, slope)
+        ix, iy, value, at = trace_jit(w, start, jnp.int32(steps), pen, 1, True, jnp.float32(slope))
         assert ((int(ix), int(iy)), int(at)) == want, (trial, cells, steps)
         assert float(value) == float(w[0, half, half])
     assert kinds["urgent"] >= 5 and kinds["lazy"] >= 5, kinds  # both branches exercised
