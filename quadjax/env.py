@@ -238,6 +238,7 @@ class QuadEnv:
     def __init__(self, default_params: EnvParams, scenario_names: tuple[str, ...] = ()):
         self._default_params = default_params
         self.scenario_names = scenario_names
+        self._reset_jit = jax.jit(self.reset_env)
 
     # ----------------------------------------------------------------------------------------------------
     @property
@@ -502,7 +503,10 @@ class QuadEnv:
         return obs, state, reward, terminated, truncated, info
 
     def reset(self, key: jax.Array, params: EnvParams) -> tuple[Obs, EnvState]:
-        return self.reset_env(key, params)
+        """`reset_env`, compiled: inside a traced program (jit, vmap, scan) the call is inlined as usual, and an
+        eager call (or an eager vmap of it) runs one compiled program instead of dispatching the world
+        generation op by op (~1.5 s per call, ~12 s for the first, on the development machine)."""
+        return self._reset_jit(key, params)
 
     # ----------------------------------------------------------------------------------------------------
     def batch_reset(self, keys: jax.Array, params: EnvParams) -> tuple[Obs, EnvState]:
