@@ -123,35 +123,6 @@ def v_lean_nanmin(p, e, c, r, m):
     return _lean(p, e, c, r, m, True, False)
 
 
-def v_lean2(p, e, c, r, m):
-    """c2 as a reduce (an expensive producer XLA does not duplicate into the pair loop); masked slots inf;
-    a sphere the quadcopter is inside sets the whole scan to 0 afterwards, so it needs no mask in the loop."""
-    rel = lidar.body_frame(p, e, c)
-    terms = jnp.stack([rel[0] * rel[0], rel[1] * rel[1], rel[2] * rel[2], jnp.where(m, -(r**2), jnp.inf)])
-    c2 = jnp.sum(terms, axis=0)
-    inside = chunked_min(jnp.where(m & (c2 <= 0.0), 0.0, jnp.inf))
-    dirs = lidar._distinct_directions()
-    b = dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
-    t = b - jnp.sqrt(b * b - c2[None, :])
-    t = jnp.where(t >= 0.0, t, jnp.inf)
-    d = jnp.minimum(_select_min(t), inside)
-    return lidar._expand_distinct(d)
-
-
-def v_lean3(p, e, c, r, m):
-    """lean2 with c2 written as a plain expression (no stack and sum)."""
-    rel = lidar.body_frame(p, e, c)
-    c2 = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - r**2
-    inside = chunked_min(jnp.where(m & (c2 <= 0.0), 0.0, jnp.inf))
-    c2 = jnp.where(m, c2, jnp.inf)
-    dirs = lidar._distinct_directions()
-    b = dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
-    t = b - jnp.sqrt(b * b - c2[None, :])
-    t = jnp.where(t >= 0.0, t, jnp.inf)
-    d = jnp.minimum(_select_min(t), inside)
-    return lidar._expand_distinct(d)
-
-
 def _lean2_general(p, e, c, r, m, chunk, pad_to):
     k = c.shape[0]
     if pad_to > k:
@@ -167,6 +138,27 @@ def _lean2_general(p, e, c, r, m, chunk, pad_to):
     t = b - jnp.sqrt(b * b - c2[None, :])
     t = jnp.where(t >= 0.0, t, jnp.inf)
     d = jnp.minimum(_select_min(t, chunk), inside)
+    return lidar._expand_distinct(d)
+
+
+def v_lean2(p, e, c, r, m):
+    """c2 as a sum over a stacked axis (what quadjax.lidar.ray_distances does; measured faster, the reason is
+    XLA's fusion, not the arithmetic); masked slots c2 = inf; a sphere the quadcopter is inside sets the whole
+    scan to 0 afterwards, so the pair loop needs no mask; groups of 16 slots."""
+    return _lean2_general(p, e, c, r, m, 16, 0)
+
+
+def v_lean3(p, e, c, r, m):
+    """lean2 with c2 written as a plain expression (no stack and sum)."""
+    rel = lidar.body_frame(p, e, c)
+    c2 = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - r**2
+    inside = chunked_min(jnp.where(m & (c2 <= 0.0), 0.0, jnp.inf))
+    c2 = jnp.where(m, c2, jnp.inf)
+    dirs = lidar._distinct_directions()
+    b = dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
+    t = b - jnp.sqrt(b * b - c2[None, :])
+    t = jnp.where(t >= 0.0, t, jnp.inf)
+    d = jnp.minimum(_select_min(t), inside)
     return lidar._expand_distinct(d)
 
 
