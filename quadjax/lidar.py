@@ -127,20 +127,20 @@ def ray_distances(
 ) -> jax.Array:
     """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit.
 
-    The minimum over spheres of `ray_sphere_distances`, the same numbers with less work per (ray, sphere)
-    pair (issue 14): t = b - sqrt(b^2 - c2) is kept where t >= 0. That one compare is the whole hit test for a
-    sphere outside the quadcopter (c2 > 0): a line that misses it gives sqrt of a negative number, NaN, which
-    fails the compare; a sphere behind (b < 0) gives t <= b < 0; and for b >= 0, sqrt of the rounded
-    b^2 - c2 <= b^2 is at most |b| (sqrt is monotone and exact on b^2), so t >= 0. An empty slot gets
-    c2 = inf, hence NaN, hence no hit. A sphere the quadcopter is inside (c2 <= 0) makes every ray read 0,
-    which is applied to the per-ray minimum rather than to every pair. The rays are the 197 distinct
-    directions (`_distinct_directions`; at each pole the 15 columns are one ray, up to float32's
+    The minimum over spheres of `ray_sphere_distances` (the same up to float32 rounding of differently fused
+    products) with less work per (ray, sphere) pair (issue 14): t = b - sqrt(b^2 - c2) is kept where t >= 0.
+    That one compare is the whole hit test for a sphere outside the quadcopter (c2 > 0): a line that misses it
+    gives sqrt of a negative number, NaN, which fails the compare; a sphere behind (b < 0) gives t <= b < 0;
+    and for b >= 0, sqrt of the rounded b^2 - c2 <= b^2 is at most |b| (sqrt is monotone and exact on b^2), so
+    t >= 0. An empty slot gets c2 = inf, hence NaN, hence no hit. A sphere the quadcopter is inside (c2 <= 0)
+    makes every ray read 0, which is applied to the per-ray minimum rather than to every pair. The rays are the
+    197 distinct directions (`_distinct_directions`; at each pole the 15 columns are one ray, up to float32's
     cos(90 deg) = -4.4e-8), 12 % fewer pairs.
     """
     rel = body_frame(position, euler, centers)
     b = _projections(rel, _distinct_directions())
     # c2 = |oc|^2 - r^2 (inf for an empty slot) as a sum over a stacked axis rather than as the expression
-    # `_ray_projections` writes: the same numbers, and XLA:CPU then compiles the pair loop below 1.3-1.4x faster
+    # `_ray_projections` writes: the same sum, and XLA:CPU then compiles the pair loop below about 1.2x faster
     # (16 and 128 slots, `scripts/trace_fusions.py`; docs/performance.md "Session 19")
     c2 = jnp.sum(jnp.stack([rel[0] * rel[0], rel[1] * rel[1], rel[2] * rel[2],
                             jnp.where(mask, -(radii**2), jnp.inf)]), axis=0)
