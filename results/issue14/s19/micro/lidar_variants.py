@@ -7,8 +7,8 @@ SLOTS (default 128, dead_end's capacity) holds all 100 spheres of dead_end, or i
 
 Each variant is vmapped over the poses, repeated 20 times in a scan (the pose nudged each time so nothing is
 hoisted), compiled and warmed up; then all are timed in turn ROUNDS times (min and median). Prints each
-variant's time and its largest difference from `ray_distances` (inf == inf counts as equal); "no_sqrt" is a
-bound on what the square root costs, not a candidate (its numbers are wrong).
+variant's time and its largest difference from session 18's `ray_distances` (`s18`; inf == inf counts as
+equal); "no_sqrt" is a bound on what the square root costs, not a candidate (its numbers are wrong).
 """
 
 from __future__ import annotations
@@ -49,7 +49,19 @@ EUL = jnp.asarray(rng.uniform(-0.3, 0.3, (N, 3)), jnp.float32)
 
 
 def v_current(p, e, c, r, m):
+    """quadjax.lidar.ray_distances as it is now (session 19's formulation, = lean2 with the 8/16 grouping)."""
     return lidar.ray_distances(p, e, c, r, m)
+
+
+def v_s18(p, e, c, r, m):
+    """Session 18's ray_distances (commit b3a76c9), the base of this session's change."""
+    b, c2 = lidar._ray_projections(p, e, c, r, lidar._distinct_directions())
+    inside = (c2 <= 0.0) & m
+    c2 = jnp.where(m & ~inside, c2, jnp.inf)
+    disc = b * b - c2[None, :]
+    t = jnp.where((disc >= 0.0) & (b >= 0.0), b - jnp.sqrt(jnp.maximum(disc, 0.0)), jnp.inf)
+    t = jnp.where(inside[None, :], 0.0, t)
+    return lidar._expand_distinct(chunked_min(t))
 
 
 def _parts(p, e, c, r, m):
@@ -223,7 +235,7 @@ def program(fn):
 def main() -> None:
     rounds = int(sys.argv[1]) if len(sys.argv) > 1 else 5
     progs = {k: program(v) for k, v in VARIANTS.items()}
-    ref = np.asarray(progs["current"](POS, EUL)[1])
+    ref = np.asarray(progs["s18"](POS, EUL)[1])
     for k, run in progs.items():
         out = np.asarray(run(POS, EUL)[1])
         same = (out == ref) | (np.isinf(out) & np.isinf(ref))
