@@ -79,13 +79,11 @@ def ray_sphere_distances(
 
     Rays start at the quadcopter's centre; a ray starting inside a sphere measures 0.
     """
-    b, c2 = _ray_projections(position, euler, centers, radii)
+    b, c2 = _ray_projections(position, euler, centers, radii, mask)  # an empty slot: c2 = inf, never hit
     disc = b * b - c2[None, :]
-    sq = jnp.sqrt(jnp.maximum(disc, 0.0))
-    t_near = b - sq
-    inside = c2[None, :] <= 0.0
-    hit = (disc >= 0.0) & (t_near >= 0.0) & mask[None, :]
-    return jnp.where(inside & mask[None, :], 0.0, jnp.where(hit, t_near, jnp.inf))
+    t_near = b - jnp.sqrt(jnp.maximum(disc, 0.0))
+    hit = (disc >= 0.0) & (t_near >= 0.0)
+    return jnp.where(c2[None, :] <= 0.0, 0.0, jnp.where(hit, t_near, jnp.inf))
 
 
 def _distinct_directions() -> np.ndarray:
@@ -109,13 +107,22 @@ def _projections(rel: jax.Array, dirs: np.ndarray) -> jax.Array:
     return dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
 
 
+def _sq_clearance(rel: jax.Array, radii: jax.Array, mask: jax.Array) -> jax.Array:
+    """(K,) c2 = |oc|^2 - r^2 of body-frame centres ``rel`` (3 components, K): <= 0 inside a sphere, inf for an
+    empty slot (so no ray hits it). Written as a sum over a stacked axis rather than as the plain expression: the
+    same sum, and XLA:CPU then compiles `ray_distances`' pair loop about 1.2x faster (16 and 128 slots,
+    `scripts/trace_fusions.py`; docs/performance.md "Session 19")."""
+    return jnp.sum(jnp.stack([rel[0] * rel[0], rel[1] * rel[1], rel[2] * rel[2],
+                              jnp.where(mask, -(radii**2), jnp.inf)]), axis=0)
+
+
 def _ray_projections(position: jax.Array, euler: jax.Array, centers: jax.Array, radii: jax.Array,
-                     dirs: np.ndarray | None = None) -> tuple[jax.Array, jax.Array]:
+                     mask: jax.Array, dirs: np.ndarray | None = None) -> tuple[jax.Array, jax.Array]:
     """(R, K) projections b of the spheres' centres on the rays ``dirs`` (R, 3) (default: all 225 of the scan)
-    and (K,) |oc|^2 - r^2 (<= 0: inside)."""
+    and (K,) `_sq_clearance`."""
     dirs = ray_directions_body().reshape(-1, 3) if dirs is None else dirs  # a NumPy constant
     rel = body_frame(position, euler, centers)  # (K, 3 components)
-    return _projections(rel, dirs), rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - radii**2
+    return _projections(rel, dirs), _sq_clearance(rel, radii, mask)
 
 
 def ray_distances(
@@ -137,13 +144,7 @@ def ray_distances(
     197 distinct directions (`_distinct_directions`; at each pole the 15 columns are one ray, up to float32's
     cos(90 deg) = -4.4e-8), 12 % fewer pairs.
     """
-    rel = body_frame(position, euler, centers)
-    b = _projections(rel, _distinct_directions())
-    # c2 = |oc|^2 - r^2 (inf for an empty slot) as a sum over a stacked axis rather than as the expression
-    # `_ray_projections` writes: the same sum, and XLA:CPU then compiles the pair loop below about 1.2x faster
-    # (16 and 128 slots, `scripts/trace_fusions.py`; docs/performance.md "Session 19")
-    c2 = jnp.sum(jnp.stack([rel[0] * rel[0], rel[1] * rel[1], rel[2] * rel[2],
-                            jnp.where(mask, -(radii**2), jnp.inf)]), axis=0)
+    b, c2 = _ray_projections(position, euler, centers, radii, mask, _distinct_directions())
     inside = chunked_min(jnp.where(mask & (c2 <= 0.0), 0.0, jnp.inf))  # 0 inside some sphere, else inf
     t = b - jnp.sqrt(b * b - c2[None, :])
     t = jnp.where(t >= 0.0, t, jnp.inf)

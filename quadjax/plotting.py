@@ -198,7 +198,6 @@ def flight_animation(
         dot.set_data([pos[i + 1, 0]], [pos[i + 1, 1]])
         img.set_data(np.asarray(traj.lidar[0, i]))
         title.set_text(f"{name}: t = {0.1 * (i + 1):.1f} s, outcome: {outcome}")
-        return line, dot, img, title
 
     # The static parts (axes, path, spheres, colour bar) are drawn once; each frame restores them and draws only
     # the four moving artists over them (matplotlib's animation writers redraw the whole figure every frame,

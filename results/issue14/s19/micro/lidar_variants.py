@@ -48,6 +48,13 @@ POS = jnp.asarray(np.stack([rng.uniform(10, 44, N), rng.uniform(-4, 4, N), rng.u
 EUL = jnp.asarray(rng.uniform(-0.3, 0.3, (N, 3)), jnp.float32)
 
 
+def _s18_projections(p, e, c, r):
+    """Session 18's `lidar._ray_projections` over the 197 distinct rays: b and the unmasked |oc|^2 - r^2."""
+    rel = lidar.body_frame(p, e, c)
+    c2 = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - r**2
+    return lidar._projections(rel, lidar._distinct_directions()), c2
+
+
 def v_current(p, e, c, r, m):
     """quadjax.lidar.ray_distances as it is now (session 19's formulation, = lean2 with the 8/16 grouping)."""
     return lidar.ray_distances(p, e, c, r, m)
@@ -55,7 +62,7 @@ def v_current(p, e, c, r, m):
 
 def v_s18(p, e, c, r, m):
     """Session 18's ray_distances (commit b3a76c9), the base of this session's change."""
-    b, c2 = lidar._ray_projections(p, e, c, r, lidar._distinct_directions())
+    b, c2 = _s18_projections(p, e, c, r)
     inside = (c2 <= 0.0) & m
     c2 = jnp.where(m & ~inside, c2, jnp.inf)
     disc = b * b - c2[None, :]
@@ -65,7 +72,7 @@ def v_s18(p, e, c, r, m):
 
 
 def _parts(p, e, c, r, m):
-    b, c2 = lidar._ray_projections(p, e, c, r, lidar._distinct_directions())
+    b, c2 = _s18_projections(p, e, c, r)
     inside = (c2 <= 0.0) & m
     c2 = jnp.where(m & ~inside, c2, jnp.inf)
     return b, c2, inside
