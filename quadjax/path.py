@@ -31,10 +31,37 @@ class Path:
     quad_b: jax.Array  # (W, 3) local quadratic coefficient b_j
     num_waypoints: jax.Array  # () int32
     length: jax.Array  # () total length [m]
+    segments: jax.Array  # (W, SEGMENT_ROW) what an evaluation in segment k reads (`segment_table`)
 
     @property
     def capacity(self) -> int:
         return self.waypoints.shape[-2]
+
+
+# One row of `Path.segments`: u_k, 1 / (u_{k+1} - u_k), then (u_j, a_j, b_j, w_j) of the left and right
+# quadratics.
+SEGMENT_ROW = 2 + 2 * 10
+
+
+def segment_table(waypoints: jax.Array, u: jax.Array, a: jax.Array, b: jax.Array, n: jax.Array) -> jax.Array:
+    """Row k holds everything `evaluate` reads for u in segment k: its start u_k, the inverse of its length (1 for
+    an empty padded segment) and the two quadratics blended there (j = clip(k, 1, n - 2) and clip(k + 1, 1,
+    n - 2), eq 2.25), so that an evaluation gathers one row instead of ten separate values: under vmap each
+    gather is its own XLA:CPU thunk, and at 64 environments a simulation step is bound by the number of thunks,
+    not by arithmetic (issue 14). The inverse turns the membership's division into a product, which XLA
+    repeats in every fusion that needs it instead of computing a divide in a fusion of its own."""
+    capacity = waypoints.shape[0]
+    k = jnp.arange(capacity)
+    nxt = jnp.clip(k + 1, 0, capacity - 1)
+    left = jnp.clip(k, 1, n - 2)
+    right = jnp.clip(k + 1, 1, n - 2)
+
+    def quadratic(j):
+        return jnp.concatenate([u[j][:, None], a[j], b[j], waypoints[j]], axis=1)
+
+    span = u[nxt] - u
+    inv_span = 1.0 / jnp.where(span > 0, span, 1.0)
+    return jnp.concatenate([u[:, None], inv_span[:, None], quadratic(left), quadratic(right)], axis=1)
 
 
 def pad_waypoints(waypoints: jax.Array, capacity: int) -> tuple[jax.Array, jax.Array]:
@@ -78,7 +105,8 @@ def make_path(waypoints: jax.Array, num_waypoints: jax.Array | int) -> Path:
     interior = ((idx >= 1) & (idx <= n - 2))[:, None]
     a = jnp.where(interior, a, 0.0)
     b = jnp.where(interior, b, 0.0)
-    return Path(waypoints=wp, u_waypoints=u, quad_a=a, quad_b=b, num_waypoints=n, length=u[-1])
+    return Path(waypoints=wp, u_waypoints=u, quad_a=a, quad_b=b, num_waypoints=n, length=u[-1],
+                segments=segment_table(wp, u, a, b, n))
 
 
 def path_from_waypoints(waypoints, capacity: int = 32) -> Path:
@@ -87,31 +115,25 @@ def path_from_waypoints(waypoints, capacity: int = 32) -> Path:
     return make_path(padded, n)
 
 
-def _segment(path: Path, u: jax.Array):
-    n = path.num_waypoints
-    k = jnp.clip(jnp.sum(path.u_waypoints <= u) - 1, 0, n - 2)
-    left = jnp.clip(k, 1, n - 2)
-    right = jnp.clip(k + 1, 1, n - 2)
-    span = path.u_waypoints[k + 1] - path.u_waypoints[k]
-    mu_r = jnp.clip((u - path.u_waypoints[k]) / jnp.where(span > 0, span, 1.0), 0.0, 1.0)
-    return left, right, mu_r
-
-
-def _quadratic(path: Path, j: jax.Array, u: jax.Array):
-    s = u - path.u_waypoints[j]
-    a, b, w = path.quad_a[j], path.quad_b[j], path.waypoints[j]
+def _quadratic(row: jax.Array, u: jax.Array):
+    """q_j(u), q_j'(u), q_j''(u) of the local quadratic stored in ``row`` = (u_j, a_j, b_j, w_j) (eq 2.23)."""
+    s = u - row[0]
+    a, b, w = row[1:4], row[4:7], row[7:10]
     return (a * s + b) * s + w, 2.0 * a * s + b, 2.0 * a
 
 
 def evaluate(path: Path, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
     """Position P(u), first derivative dP/du and second derivative d2P/du2 (eq 2.25, 2.27, 2.28).
 
-    Outside [0, length] the first/last quadratic is extrapolated.
+    Outside [0, length] the first/last quadratic is extrapolated. The segment k holding u is found by a count
+    over the waypoints; everything else comes from one row of `Path.segments`.
     """
     u = jnp.asarray(u, jnp.float32)
-    left, right, mu_r = _segment(path, u)
-    pl, dl, ddl = _quadratic(path, left, u)
-    pr, dr, ddr = _quadratic(path, right, u)
+    k = jnp.clip(jnp.sum(path.u_waypoints <= u) - 1, 0, path.num_waypoints - 2)
+    row = path.segments[k]
+    mu_r = jnp.clip((u - row[0]) * row[1], 0.0, 1.0)
+    pl, dl, ddl = _quadratic(row[2:12], u)
+    pr, dr, ddr = _quadratic(row[12:22], u)
     mu_f = 1.0 - mu_r
     return mu_f * pl + mu_r * pr, mu_f * dl + mu_r * dr, mu_f * ddl + mu_r * ddr
 
@@ -165,12 +187,13 @@ def _newton(eval_fn, position: jax.Array, u: jax.Array, lo, hi, iterations: int)
     def pos_fn(s):
         return eval_fn(s)[0]
 
-    def d1_fn(s):
-        return jax.jvp(pos_fn, (s,), (jnp.ones_like(s),))[1]
+    def pos_d1_fn(s):
+        return jax.jvp(pos_fn, (s,), (jnp.ones_like(s),))
 
     def body(_, u):
-        pos, d1 = jax.jvp(pos_fn, (u,), (jnp.ones_like(u),))
-        d2 = jax.jvp(d1_fn, (u,), (jnp.ones_like(u),))[1]
+        # one nested jvp gives P, P' (its primal) and P'' (its tangent): the path is gathered and evaluated
+        # once per step, where a jvp for (P, P') beside another for P'' traced the evaluation twice (issue 14)
+        (pos, d1), (_, d2) = jax.jvp(pos_d1_fn, (u,), (jnp.ones_like(u),))
         r = pos - position
         g = jnp.dot(r, d1)
         h = jnp.dot(d1, d1) + jnp.dot(r, d2)

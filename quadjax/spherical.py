@@ -30,6 +30,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from quadjax import path as qpath
+from quadjax import vec3
 
 SPHERICAL_DIM = 3  # (azimuth, elevation, radius), each in [-1, 1]
 
@@ -75,9 +76,9 @@ def reference(segment: Segment, position: jax.Array, slow_radius_m) -> tuple[jax
     """What the controller follows: (the segment's point closest to ``position``, the unit direction (zero
     for a zero-length segment: hold), the speed scale in [0, 1]: min(1, distance left / slow_radius_m))."""
     d = segment.end - segment.start
-    length = jnp.linalg.norm(d)
+    length = vec3.norm(d)  # written out: it runs every simulation step (quadjax.vec3, issue 14)
     e = jnp.where(length > 1e-6, d / jnp.maximum(length, 1e-12), 0.0)
-    s = jnp.clip((position - segment.start) @ e, 0.0, length)
+    s = jnp.clip(vec3.dot(position - segment.start, e), 0.0, length)
     point = segment.start + s * e
     scale = jnp.clip((length - s) / jnp.maximum(slow_radius_m, 1e-6), 0.0, 1.0)
     return point, e, scale
