@@ -153,26 +153,13 @@ def rk4_step(state: jax.Array, thrust: jax.Array, quad: QuadParams, dt: float | 
 
 
 def is_diverged(state: jax.Array) -> jax.Array:
-    """True when the state is non-finite, near the Euler singularity (|theta| > 89 deg) or absurdly large.
-
-    Written out by component: under vmap ``jnp.all`` / ``jnp.max`` over a few entries are reductions, each its
-    own XLA:CPU thunk, where these comparisons fuse into one loop (issue 14; a NaN fails every comparison, as
-    it failed the reductions)."""
-
-    def below(lo: int, hi: int, bound: float) -> jax.Array:
-        out = jnp.abs(state[lo]) < bound
-        for i in range(lo + 1, hi):
-            out = out & (jnp.abs(state[i]) < bound)
-        return out
-
-    finite = jnp.isfinite(state[0])
-    for i in range(1, state.shape[0]):
-        finite = finite & jnp.isfinite(state[i])
+    """True when the state is non-finite, near the Euler singularity (|theta| > 89 deg) or absurdly large."""
+    finite = jnp.all(jnp.isfinite(state))
     bounded = (
         (jnp.abs(state[4]) < MAX_PITCH_RAD)
-        & below(0, 3, MAX_POSITION_M)
-        & below(6, 9, MAX_SPEED_MPS)
-        & below(9, 12, MAX_RATE_RADPS)
+        & (jnp.max(jnp.abs(state[0:3])) < MAX_POSITION_M)
+        & (jnp.max(jnp.abs(state[6:9])) < MAX_SPEED_MPS)
+        & (jnp.max(jnp.abs(state[9:12])) < MAX_RATE_RADPS)
     )
     return ~(finite & bounded)
 
@@ -185,8 +172,7 @@ def safe_step(
     If the integrated state diverges, or the thrust is not finite, the previous (finite) state is returned
     and ``diverged`` is True; the caller must end the episode as a failure.
     """
-    finite_thrust = [jnp.isfinite(thrust[i]) for i in range(4)]  # written out, as in `is_diverged`
-    bad_thrust = ~(finite_thrust[0] & finite_thrust[1] & finite_thrust[2] & finite_thrust[3])
+    bad_thrust = ~jnp.all(jnp.isfinite(thrust))
     thrust = jnp.where(jnp.isfinite(thrust), thrust, 0.0)
     new = rk4_step(state, thrust, quad, dt, wind)
     diverged = is_diverged(new) | is_diverged(state) | bad_thrust

@@ -1,14 +1,16 @@
 """Per-fusion profile of the simulator step (issue 14): XLA:CPU's own timing of every fusion (thunk) of the
 compiled step, read from a `jax.profiler` trace (its perfetto JSON).
 
-    python scripts/trace_fusions.py SCENARIO NUM_ENVS AGENT_STEPS [ACTION] [--where] [--lines]
+    python scripts/trace_fusions.py SCENARIO NUM_ENVS AGENT_STEPS [ACTION] [--where] [--lines] [--count]
 
 SCENARIO is a named scenario or "mixture" (the default config's training mixture); ACTION an action kind
 ("offset", "spherical"; default: the scenario's). Prints the traced total, the time per fusion kind (the name
 without its number) and the 45 most expensive fusions with their call counts; ``--where`` adds the JAX
 operation each of the top fusions came from (the compiled HLO's metadata), ``--lines`` the time per source line
 (file:line of the operation each fusion's metadata names; the fusion's root, so a fusion's whole time goes to
-one line).
+one line), ``--count`` the number of thunks that run once per simulation step (those called AGENT_STEPS x
+sub-steps times) and their share of the traced time: at 64 environments that count, not arithmetic, sets the
+simulator's speed (docs/performance.md "Session 20").
 """
 
 from __future__ import annotations
@@ -93,6 +95,10 @@ def main() -> None:
             total[e["name"]] += e.get("dur", 0)
             calls[e["name"]] += 1
     print("traced total ms", total["ThunkExecutor::Execute (wait for completion)"] / 1e3)
+    if "--count" in sys.argv[1:]:
+        per_sub = steps * env.num_sim_substeps
+        sub = [k for k in calls if calls[k] == per_sub and not k.startswith("end:") and "Execute" not in k]
+        print(f"thunks per simulation step {len(sub)} ({sum(total[k] for k in sub) / 1e3:.1f} ms traced)")
     kinds = collections.Counter()
     for name, us in total.items():
         if "fusion" in name or name.startswith(("gather", "dot", "reduce", "custom", "sort", "scatter")):
