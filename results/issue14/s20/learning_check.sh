@@ -1,21 +1,20 @@
 #!/bin/bash
-# Issue 14, session 20: the default config retrained with seeds 1-3 on this session's code (one vmapped program)
-# and evaluated like sessions 15 and 19 (11 rows x 100 episodes x evaluation seeds 12345 and 31337).
-#   bash results/issue14/s20/learning_check.sh   (from the repository root, virtual environment active)
+# Issue 14, session 20: the default config retrained on this session's code, one training seed per call, and
+# evaluated like sessions 15 and 19 (11 rows x 100 episodes x evaluation seeds 12345 and 31337).
+#   bash results/issue14/s20/learning_check.sh SEED   (from the repository root, virtual environment active)
+# (Seeds 1-3 vmapped in one program, `train.py --seed 1 --num-seeds 3`, read 6,600 agent steps/s in all on the
+# loaded machine of session 20: ETA 1 h 37 min; stopped, one seed at a time instead.)
 set -euo pipefail
+s=$1
 out=results/issue14/s20
-python train.py --seed 1 --num-seeds 3 --out runs/s20_s123 > $out/train_s123.log 2>&1
-for s in 1 2 3; do
-  mkdir -p $out/s20_s${s}_run
-  cp runs/s20_s123/seed_$s/metrics.jsonl runs/s20_s123/config.yaml $out/s20_s${s}_run/ 2>/dev/null \
-    || cp runs/s20_s123/seed_$s/metrics.jsonl $out/s20_s${s}_run/
-done
+python train.py --seed "$s" --out "runs/s20_s$s" > "$out/train_s$s.log" 2>&1
+mkdir -p "$out/s20_s${s}_run"
+cp "runs/s20_s$s/metrics.jsonl" "runs/s20_s$s/config.yaml" "$out/s20_s${s}_run/"
 rows="--only beginner --only intermediate --only proficient --only expert --only helix --only dead_end"
 rows="$rows --only vertical --only horizontal --only wall_gap --only forest --only slalom"
-for s in 1 2 3; do
-  for e in 12345 31337; do
-    python evaluate.py --policy runs/s20_s123/seed_$s --suite full --episodes 100 --seed $e $rows \
-      --json $out/s20_s${s}_all_s$e.json > $out/s20_s${s}_all_s$e.txt 2>&1
-  done
+for e in 12345 31337; do
+  # shellcheck disable=SC2086
+  python evaluate.py --policy "runs/s20_s$s" --suite full --episodes 100 --seed "$e" $rows \
+    --json "$out/s20_s${s}_all_s$e.json" > "$out/s20_s${s}_all_s$e.txt" 2>&1
 done
-echo done
+echo "seed $s done"
