@@ -1,8 +1,8 @@
 """In-process A/B of session 20's path evaluation (issue 14): the training update and the 64-env simulator
-compiled twice in one process -- once with session 19's `quadjax.path.evaluate` / `_newton` (copied below,
-patched in before tracing; the traced-program cache is off, since it keys on source files), once with the
-current ones -- and timed alternately, so that the machine's drifting
-load treats both alike.
+compiled twice in one process -- once with session 19's `quadjax.path.evaluate` / `_newton` (its
+path.py read from git, commit cb66280, patched in before tracing; the traced-program cache is off, since it keys
+on source files), once with the current ones -- and timed alternately, so that the machine's drifting load
+treats both alike.
 
     python results/issue14/s20/ab_inprocess.py [ROUNDS]
 
@@ -15,13 +15,15 @@ from __future__ import annotations
 import json
 import os
 import statistics
+import subprocess
 import sys
 import time
+import types
+from pathlib import Path
 
 os.environ["QUADJAX_PROGRAM_CACHE"] = "0"  # the traced-program cache keys on source files: both sides would share one
 
 import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
 
 import quadjax.env as qenv  # noqa: E402
 from quadjax import path as qpath  # noqa: E402
@@ -29,54 +31,21 @@ from quadjax import ppo, scaling  # noqa: E402
 from quadjax.config import default_config_path, load_yaml  # noqa: E402
 
 
-# ---- session 19's evaluation (commit cb66280), verbatim in what it computes ------------------------------
-def _segment_s19(path, u):
-    n = path.num_waypoints
-    k = jnp.clip(jnp.sum(path.u_waypoints <= u) - 1, 0, n - 2)
-    left = jnp.clip(k, 1, n - 2)
-    right = jnp.clip(k + 1, 1, n - 2)
-    span = path.u_waypoints[k + 1] - path.u_waypoints[k]
-    mu_r = jnp.clip((u - path.u_waypoints[k]) / jnp.where(span > 0, span, 1.0), 0.0, 1.0)
-    return left, right, mu_r
+def session19_path():
+    """quadjax/path.py as committed at session 19's end (cb66280), loaded as a module of its own."""
+    repo = Path(__file__).resolve().parents[3]
+    source = subprocess.run(["git", "show", "cb66280:quadjax/path.py"], cwd=repo, capture_output=True, text=True,
+                            check=True).stdout
+    module = types.ModuleType("quadjax_path_s19")
+    exec(compile(source, "quadjax/path.py@cb66280", "exec"), module.__dict__)  # noqa: S102
+    return module
 
 
-def _quadratic_s19(path, j, u):
-    s = u - path.u_waypoints[j]
-    a, b, w = path.quad_a[j], path.quad_b[j], path.waypoints[j]
-    return (a * s + b) * s + w, 2.0 * a * s + b, 2.0 * a
-
-
-def evaluate_s19(path, u):
-    u = jnp.asarray(u, jnp.float32)
-    left, right, mu_r = _segment_s19(path, u)
-    pl, dl, ddl = _quadratic_s19(path, left, u)
-    pr, dr, ddr = _quadratic_s19(path, right, u)
-    mu_f = 1.0 - mu_r
-    return mu_f * pl + mu_r * pr, mu_f * dl + mu_r * dr, mu_f * ddl + mu_r * ddr
-
-
-def newton_s19(eval_fn, position, u, lo, hi, iterations):
-    def pos_fn(s):
-        return eval_fn(s)[0]
-
-    def d1_fn(s):
-        return jax.jvp(pos_fn, (s,), (jnp.ones_like(s),))[1]
-
-    def body(_, u):
-        pos, d1 = jax.jvp(pos_fn, (u,), (jnp.ones_like(u),))
-        d2 = jax.jvp(d1_fn, (u,), (jnp.ones_like(u),))[1]
-        r = pos - position
-        g = jnp.dot(r, d1)
-        h = jnp.dot(d1, d1) + jnp.dot(r, d2)
-        h = jnp.where(h > 1e-6, h, jnp.maximum(jnp.dot(d1, d1), 1e-6))
-        step = jnp.clip(g / h, -2.0, 2.0)
-        return jnp.clip(u - step, lo, hi)
-
-    return jax.lax.fori_loop(0, iterations, body, u, unroll=True)
+_S19 = session19_path()
 
 
 CURRENT = {"evaluate": qpath.evaluate, "_newton": qpath._newton}
-S19 = {"evaluate": evaluate_s19, "_newton": newton_s19}
+S19 = {"evaluate": _S19.evaluate, "_newton": _S19._newton}
 
 
 def use(funcs):
