@@ -42,7 +42,7 @@ for u in (1, 2, 3, 5, 10, 20):
         print(f"  update {u:3d}: loss_total {o['loss_total']:.6g} | {n['loss_total']:.6g}   "
               f"loss_bc {o['loss_bc']:.6g} | {n['loss_bc']:.6g}   grad_norm {o['grad_norm']:.6g} | {n['grad_norm']:.6g}"
               )
-done = min((max(r["update"] for r in rs) if rs else 0) for rs in new.values())
+done = min((max(r["update"] for r in rs) for rs in new.values() if rs), default=0)  # seeds trained so far
 edges = [w for w in (1, 100, 200, 300, 400, 500, 600, 700, 793) if w <= done] + ([done] if done % 100 else [])
 print(f"\ntraining success / collision rate per window of updates (updates done by all new seeds: {done})")
 print("| updates | " + " | ".join(f"seed {s} old / new" for s in (1, 2, 3)) + " | mean old / new |")
