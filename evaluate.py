@@ -174,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
 
     rows = []
+    last = None  # (row name, env) of the last row evaluated
     runners: dict[int, object] = {}
     t_all = time.time()
     for i, (row_name, scenario) in enumerate(worlds):
@@ -186,6 +187,7 @@ def main(argv: list[str] | None = None) -> int:
             env = qenv.make(world, perturb=robustness.row_perturbation(kind, level), **env_options)
         else:
             env = qenv.make(scenario, **env_options)
+        last = (row_name, env)  # the flight animation shows the last row evaluated, in its own env
         cap = env.default_params.scenarios.obstacle_capacity
         if cap not in runners:  # one compiled program per obstacle capacity
             runners[cap] = make_episode_runner(env, policy, args.episodes, mesh=mesh)
@@ -220,11 +222,11 @@ def main(argv: list[str] | None = None) -> int:
         figure = Path(args.plots) / "robustness.png"
         robustness.plot({policy_name: rows}, figure, title=f"robustness: {policy_name}")
         print(f"figure: {figure} (several policies in one: python scripts/plot_robustness.py A.json B.json ...)")
-    elif args.plots and not controller:
+    elif args.plots and not controller and last is not None:
         from quadjax.plotting import flight_animation
 
-        name, scenario = worlds[-1]
-        gif = flight_animation(qenv.make(scenario, **env_options), policy, Path(args.plots), seed=args.seed, name=name)
+        name, env = last  # not worlds[-1]: with --only, or a generated family as the last row, that is another world
+        gif = flight_animation(env, policy, Path(args.plots), seed=args.seed, name=name)
         print(f"figures in {args.plots} (flight animation: {gif.name})")
     return 0
 
