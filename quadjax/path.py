@@ -39,8 +39,11 @@ class Path:
 
 
 # One row of `Path.segments`: u_k, 1 / (u_{k+1} - u_k), then (u_j, a_j, b_j, w_j) of the left and right
-# quadratics.
-SEGMENT_ROW = 2 + 2 * 10
+# quadratics (`QUADRATIC` entries each, at `_LEFT` and `_RIGHT`).
+QUADRATIC = 10
+SEGMENT_ROW = 2 + 2 * QUADRATIC
+_LEFT = slice(2, 2 + QUADRATIC)
+_RIGHT = slice(2 + QUADRATIC, SEGMENT_ROW)
 
 
 def segment_table(waypoints: jax.Array, u: jax.Array, a: jax.Array, b: jax.Array, n: jax.Array) -> jax.Array:
@@ -132,8 +135,8 @@ def evaluate(path: Path, u: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]
     k = jnp.clip(jnp.sum(path.u_waypoints <= u) - 1, 0, path.num_waypoints - 2)
     row = path.segments[k]
     mu_r = jnp.clip((u - row[0]) * row[1], 0.0, 1.0)
-    pl, dl, ddl = _quadratic(row[2:12], u)
-    pr, dr, ddr = _quadratic(row[12:22], u)
+    pl, dl, ddl = _quadratic(row[_LEFT], u)
+    pr, dr, ddr = _quadratic(row[_RIGHT], u)
     mu_f = 1.0 - mu_r
     return mu_f * pl + mu_r * pr, mu_f * dl + mu_r * dr, mu_f * ddl + mu_r * ddr
 
