@@ -66,6 +66,7 @@ NEG = -1e9  # blocked cell value
 FOLLOW_MIN_M = 0.5  # `PlannerParams.follow_per_m`: a displacement from the path shorter than this has no side
 OBJECTIVES = ("bottleneck", "deficit")
 LABEL_POINTS = ("lookahead", "peak")
+CULL_MARGIN_M = 1e-3  # `clearance_grid`: slack of its lower bound on a sphere's nearest cell (float rounding)
 BLOCKED_COST = 1e4  # deficit objective: a slice inside a sphere's safety radius costs more than any free corridor
 
 
@@ -162,26 +163,45 @@ def clearance_grid(
     mask: jax.Array,
     grid: jax.Array,
     safety_radius_m: float,
+    cap: float | jax.Array | None = None,
 ) -> jax.Array:
-    """Distance from each slice cell to the nearest sphere surface minus the safety radius, (S, G, G).
+    """Distance from each slice cell to the nearest sphere surface minus the safety radius, (S, G, G); with
+    ``cap``, that distance capped there, min(C, cap) (the planner's ``clearance_cap_m``).
 
     Slice s has origin ``points[s]`` and lateral axes ``h[s]``, ``v[s]`` (normal ``tangents[s]``); cell
-    (i, j) is the point points[s] + grid[i] h[s] + grid[j] v[s]. Spheres are folded in one at a time (a scan),
-    so memory stays at one (S, G, G) slab whatever the obstacle count."""
+    (i, j) is the point points[s] + grid[i] h[s] + grid[j] v[s]. The sphere centre in slice coordinates
+    (x_c, y_c, z_c) makes |q - c|^2 = (x - x_c)^2 + (y - y_c)^2 + z_c^2 separable over the grid axes. Spheres
+    are folded in one at a time (a loop), so memory stays at one (S, G, G) slab whatever the obstacle count.
+
+    Only the spheres that can matter are folded in: occupied slots (``mask``) and, with ``cap``, those whose
+    surface comes within ``cap`` of some cell -- a sphere whose every cell value is >= cap leaves min(C, cap)
+    as it is. The test is a lower bound on the fold's own cell values, per slice: the grid spans
+    [-w, w]^2 (w = max |grid|), so (x - x_c)^2 >= max(|x_c| - w, 0)^2 for every cell (IEEE rounding is
+    monotone), and likewise for y; a margin of 1 mm covers the different order of the sums. The minimum is
+    exact and order-free, so the result is bitwise that of folding in every occupied slot. The loop runs as
+    many times as there are such spheres (under `jax.vmap`, the most of any batch element): the training
+    worlds' 16 slots hold ~7 spheres, a few of them within reach of the 20 m plan."""
     rel = centers[None, :, :] - points[:, None, :]  # (S, K, 3)
     xc = jnp.einsum("skd,sd->ks", rel, h)  # (K, S)
     yc = jnp.einsum("skd,sd->ks", rel, v)
     zc = jnp.einsum("skd,sd->ks", rel, tangents)
+    use = mask
+    if cap is not None:
+        w = jnp.max(jnp.abs(grid))
+        ex, ey = jnp.maximum(jnp.abs(xc) - w, 0.0), jnp.maximum(jnp.abs(yc) - w, 0.0)
+        nearest = jnp.min(jnp.sqrt(zc * zc + ex * ex + ey * ey), axis=1) - radii - safety_radius_m  # (K,)
+        use = mask & (nearest < cap + CULL_MARGIN_M)
+    order = jnp.argsort(~use, stable=True)  # the spheres to fold first
+    xc, yc, zc, radii = xc[order], yc[order], zc[order], radii[order]
 
-    def fold(best, sphere):
-        x, y, z, r, m = sphere
-        d2 = jnp.square(grid[None, :, None] - x[:, None, None]) + jnp.square(grid[None, None, :] - y[:, None, None])
-        surface = jnp.sqrt(d2 + jnp.square(z)[:, None, None]) - r - safety_radius_m
-        return jnp.where(m, jnp.minimum(best, surface), best), None
+    def fold(k, best):
+        d2 = jnp.square(grid[:, None] - xc[k][:, None, None]) + jnp.square(grid[None, :] - yc[k][:, None, None])
+        surface = jnp.sqrt(d2 + jnp.square(zc[k])[:, None, None]) - radii[k] - safety_radius_m
+        return jnp.minimum(best, surface)
 
     init = jnp.full((points.shape[0], grid.shape[0], grid.shape[0]), jnp.inf, points.dtype)
-    best, _ = jax.lax.scan(fold, init, (xc, yc, zc, radii, mask))
-    return best
+    best = jax.lax.fori_loop(0, jnp.sum(use.astype(jnp.int32)), fold, init)
+    return best if cap is None else jnp.minimum(best, cap)
 
 
 def nearest_spheres(
@@ -323,8 +343,7 @@ def _problem(
     pts, tans, nrm, bin_ = jax.vmap(lambda s: qpath.frame(path, s))(u)
     h, v = jax.vmap(qpath.lateral_frame)(tans)
     centers, radii, mask = nearest_spheres(position, centers, radii, mask, planner.max_spheres)
-    clear = clearance_grid(pts, h, v, tans, centers, radii, mask, grid, safety_radius_m)
-    clear = jnp.minimum(clear, planner.clearance_cap_m)
+    clear = clearance_grid(pts, h, v, tans, centers, radii, mask, grid, safety_radius_m, planner.clearance_cap_m)
     # Reach: the offset o = x h + y v must be commandable, |o.n| and |o.b| <= scale in the slice's own frame.
     def coord(axis):  # o . axis for every cell of every slice
         return (grid[None, :, None] * jnp.sum(h * axis, -1)[:, None, None]

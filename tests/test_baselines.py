@@ -31,15 +31,19 @@ def test_maxpool_matches_numpy(shift):
     np.testing.assert_array_equal(np.asarray(planner.maxpool(jnp.asarray(x), shift)), ref)
 
 
-def test_clearance_grid_matches_brute_force_distances():
+@pytest.mark.parametrize("cap", [None, 3.0])
+def test_clearance_grid_matches_brute_force_distances(cap):
+    """Every cell's distance to the nearest occupied sphere's surface minus the safety radius, against a loop over
+    cells and spheres; with ``cap`` the same capped there, where the spheres that stay beyond the cap everywhere
+    are left out of the fold (`clearance_grid`'s lower bound): some of these spheres are, some are not."""
     rng = np.random.default_rng(1)
-    S, G, K = 4, 9, 5
+    S, G, K = 4, 9, 7
     pts = rng.normal(size=(S, 3)) * 3
     tans = rng.normal(size=(S, 3))
     tans[:, 2] *= 0.3
     tans /= np.linalg.norm(tans, axis=1, keepdims=True)
     centers, radii = rng.normal(size=(K, 3)) * 5, rng.uniform(0.5, 2.0, K)
-    mask = np.array([True, True, False, True, True])
+    mask = np.array([True, True, False, True, True, True, True])
     grid = (np.arange(G) - G // 2) * 0.7
     h, v = jax.vmap(qpath.lateral_frame)(jnp.asarray(tans, jnp.float32))
     h, v = np.asarray(h), np.asarray(v)
@@ -47,13 +51,37 @@ def test_clearance_grid_matches_brute_force_distances():
     np.testing.assert_allclose(np.einsum("sd,sd->s", v, tans), 0, atol=1e-6)
     np.testing.assert_allclose(h[:, 2], 0, atol=1e-6)  # h is horizontal: no spin with the Frenet frame
     got = planner.clearance_grid(*(jnp.asarray(a, jnp.float32) for a in (pts, h, v, tans, centers, radii)),
-                                 jnp.asarray(mask), jnp.asarray(grid, jnp.float32), 1.0)
-    ref = np.full((S, G, G), np.inf)
+                                 jnp.asarray(mask), jnp.asarray(grid, jnp.float32), 1.0, cap)
+    per_sphere = np.full((K, S, G, G), np.inf)
     for s, i, j, k in itertools.product(range(S), range(G), range(G), range(K)):
         if mask[k]:
             q = pts[s] + grid[i] * h[s] + grid[j] * v[s]
-            ref[s, i, j] = min(ref[s, i, j], np.linalg.norm(q - centers[k]) - radii[k] - 1.0)
+            per_sphere[k, s, i, j] = np.linalg.norm(q - centers[k]) - radii[k] - 1.0
+    ref = per_sphere.min(axis=0)
+    if cap is not None:
+        nearest = per_sphere[mask].min(axis=(1, 2, 3))
+        assert (nearest >= cap).any() and (nearest < cap).sum() >= 2  # the cull has something to leave out
+        ref = np.minimum(ref, cap)
     np.testing.assert_allclose(np.asarray(got), ref, rtol=1e-4, atol=1e-4)
+
+
+def test_clearance_grid_cap_is_bitwise_the_capped_fold_of_every_sphere():
+    """The cull changes no bit: min(fold over every occupied slot, cap) against the culled fold, on planning
+    problems of the training mixture's worlds (the spheres near the cap's edge included)."""
+    rng = np.random.default_rng(3)
+    S, G, K = 21, 29, 16
+    tans = rng.normal(size=(S, 3))
+    tans /= np.linalg.norm(tans, axis=1, keepdims=True)
+    pts = np.cumsum(tans, axis=0)
+    h, v = jax.vmap(qpath.lateral_frame)(jnp.asarray(tans, jnp.float32))
+    grid = jnp.asarray((np.arange(G) - G // 2) * 1.0, jnp.float32)
+    for trial in range(4):
+        centers = pts[rng.integers(0, S, K)] + rng.normal(size=(K, 3)) * (6.0 + 6.0 * trial)
+        radii, mask = rng.uniform(0.5, 3.0, K), rng.random(K) < 0.7
+        args = [jnp.asarray(a, jnp.float32) for a in (pts, h, v, tans, centers, radii)]
+        every = jnp.minimum(planner.clearance_grid(*args, jnp.asarray(mask), grid, 1.0), 3.0)
+        culled = planner.clearance_grid(*args, jnp.asarray(mask), grid, 1.0, 3.0)
+        np.testing.assert_array_equal(np.asarray(culled), np.asarray(every))
 
 
 @pytest.mark.parametrize(("shift", "num_slices", "num_cells", "additive"),

@@ -1,0 +1,75 @@
+"""Thunks of one training update (default config, NUM_STEPS rollout steps) by how often they run: once per
+simulation step, agent step, minibatch, epoch or update (issue 14, session 21):
+
+    QUADJAX_PROGRAM_CACHE=0 python results/issue14/s21/trace_update.py NUM_STEPS taught|untaught [--class "agent step"]
+
+NUM_STEPS must differ from epochs x minibatches (32), or those two classes merge. Traced times include the
+profiler's own cost per thunk, and a while loop's time includes its body's thunks (the sub-step loop is one
+thunk of the agent step's class).
+"""
+
+from __future__ import annotations
+
+import collections
+import glob
+import gzip
+import json
+import shutil
+import sys
+import tempfile
+import time
+
+import jax
+
+from quadjax import ppo, scaling
+from quadjax.config import default_config_path, load_yaml
+
+
+def main() -> None:
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    steps = int(args[0]) if args else 48
+    teach = (args[1] if len(args) > 1 else "taught") == "taught"
+    config = load_yaml(default_config_path())
+    config = config.replace(num_steps=steps, total_steps=max(config.total_steps, config.num_envs * steps))
+    trainer = ppo.make_trainer(config)
+    scaled = scaling.ScaledTrainer(trainer, 1, scaling.make_mesh(None))
+    runner = jax.block_until_ready(scaled.init())
+    step = scaled.compile_updates(runner, 1, teach)
+    runner, _ = step(runner)
+    jax.block_until_ready(runner)
+    t0 = time.perf_counter()
+    runner, _ = step(runner)
+    jax.block_until_ready(runner)
+    print("untraced update s", time.perf_counter() - t0)
+    out = tempfile.mkdtemp()
+    with jax.profiler.trace(out, create_perfetto_trace=True):
+        runner, _ = step(runner)
+        jax.block_until_ready(runner)
+    trace = json.load(gzip.open(glob.glob(f"{out}/**/*.trace.json.gz", recursive=True)[0]))
+    shutil.rmtree(out, ignore_errors=True)
+    total, calls = collections.Counter(), collections.Counter()
+    for e in trace["traceEvents"]:
+        if e.get("ph") == "X":
+            total[e["name"]] += e.get("dur", 0)
+            calls[e["name"]] += 1
+    print("traced total ms", total["ThunkExecutor::Execute (wait for completion)"] / 1e3)
+    sub = getattr(trainer.env, "num_sim_substeps", 10)
+    classes = {"sim step": steps * sub, "agent step": steps, "minibatch": config.num_epochs * config.num_minibatches,
+               "epoch": config.num_epochs, "update": 1}
+
+    def thunks(pred):
+        return sorted((k for k in calls if pred(calls[k]) and "Execute" not in k and not k.startswith(("end:", "$"))),
+                      key=lambda k: -total[k])
+
+    for label, c in classes.items():
+        ks = thunks(lambda n, c=c: n == c)
+        print(f"{label:10s} x{c:5d}: {len(ks):4d} thunks, {sum(total[k] for k in ks) / 1e3:8.1f} ms traced")
+    other = thunks(lambda n: n not in classes.values())
+    print("other", len(other), "thunks,", f"{sum(total[k] for k in other) / 1e3:.1f} ms traced")
+    if "--class" in sys.argv:
+        for k in thunks(lambda n: n == classes[sys.argv[sys.argv.index("--class") + 1]])[:45]:
+            print(f"{total[k] / 1e3:9.2f} ms {calls[k]:6d} {k[:90]}")
+
+
+if __name__ == "__main__":
+    main()
