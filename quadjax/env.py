@@ -38,6 +38,7 @@ from quadjax import reward as qreward
 from quadjax import scenarios as qscen
 from quadjax import spaces as qspaces
 from quadjax import vec3
+from quadjax.cond import any_cond
 from quadjax.controller import ControllerState, control, init_controller
 from quadjax.dynamics import rotation_matrix, safe_step
 from quadjax.params import ControllerGains, QuadParams, check_range
@@ -525,13 +526,14 @@ class QuadEnv:
         done = terminated | truncated
         info["final_obs"] = obs
 
-        def do_reset(operand):
-            obs, new_states = operand
+        def do_reset(obs, new_states, done, k_reset, params):
             obs_r, states_r = self.batch_reset(k_reset, params)
             sel = jax.vmap(_where_tree)
             return sel(done, obs_r, obs), sel(done, states_r, new_states)
 
-        obs, new_states = jax.lax.cond(jnp.any(done), do_reset, lambda o: o, (obs, new_states))
+        # a branch even with the seeds of a training program vmapped (`quadjax.cond`)
+        obs, new_states = any_cond(jnp.any(done), do_reset, lambda o, s, *_: (o, s), obs, new_states, done, k_reset,
+                                   params)
         return obs, new_states, reward, terminated, truncated, info
 
 

@@ -37,6 +37,7 @@ import optax
 from flax import struct
 from flax.training.train_state import TrainState
 
+from quadjax.cond import any_cond
 from quadjax.config import ConfigError, TrainConfig
 from quadjax.losses import compute_gae, distillation_sums, distillation_weight, ppo_loss_terms, teaching_updates
 from quadjax.networks import ActorCritic, example_obs
@@ -322,11 +323,11 @@ def make_trainer(
             )
             done = terminated | truncated
             obs_norm = obs_norm_update(obs_norm, obs)
-            final_value = jax.lax.cond(  # V(final obs) bootstraps truncations; episodes end rarely
+            final_value = any_cond(  # V(final obs) bootstraps truncations; episodes end rarely (`quadjax.cond`)
                 jnp.any(done),
-                lambda o: network.apply(train_state.params, norm(obs_norm, o))[2],
-                lambda o: jnp.zeros_like(value),
-                info["final_obs"],
+                lambda o, p, n, v: network.apply(p, norm(n, o))[2],
+                lambda o, p, n, v: jnp.zeros_like(v),
+                info["final_obs"], train_state.params, obs_norm, value,
             )
             transition = Transition(
                 policy_obs, action, log_prob, value, reward * config.reward_scale, terminated, done, final_value
