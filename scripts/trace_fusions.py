@@ -68,6 +68,22 @@ def _stack_frames(text: str) -> dict[int, str]:
     return out
 
 
+def traced_thunks(fn) -> tuple[collections.Counter, collections.Counter]:
+    """(total traced us, calls) per event name of one call of ``fn()`` (blocked on) under `jax.profiler.trace`:
+    XLA:CPU records every thunk it runs (fusions, gathers, loops) by its HLO name."""
+    out = tempfile.mkdtemp()
+    with jax.profiler.trace(out, create_perfetto_trace=True):
+        jax.block_until_ready(fn())
+    trace = json.load(gzip.open(glob.glob(f"{out}/**/*.trace.json.gz", recursive=True)[0]))
+    shutil.rmtree(out, ignore_errors=True)
+    total, calls = collections.Counter(), collections.Counter()
+    for e in trace["traceEvents"]:
+        if e.get("ph") == "X":
+            total[e["name"]] += e.get("dur", 0)
+            calls[e["name"]] += 1
+    return total, calls
+
+
 def main() -> None:
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     scenario, n, steps = args[0], int(args[1]), int(args[2])
@@ -84,16 +100,7 @@ def main() -> None:
         return jax.lax.scan(lambda s, _: (step(keys, s, actions, params)[1], None), s, None, length=steps)[0]
 
     jax.block_until_ready(run(state))  # compile + warm-up
-    out = tempfile.mkdtemp()
-    with jax.profiler.trace(out, create_perfetto_trace=True):
-        jax.block_until_ready(run(state))
-    trace = json.load(gzip.open(glob.glob(f"{out}/**/*.trace.json.gz", recursive=True)[0]))
-    shutil.rmtree(out, ignore_errors=True)
-    total, calls = collections.Counter(), collections.Counter()
-    for e in trace["traceEvents"]:
-        if e.get("ph") == "X":
-            total[e["name"]] += e.get("dur", 0)
-            calls[e["name"]] += 1
+    total, calls = traced_thunks(lambda: run(state))
     print("traced total ms", total["ThunkExecutor::Execute (wait for completion)"] / 1e3)
     if "--count" in sys.argv[1:]:
         per_sub = steps * env.num_sim_substeps

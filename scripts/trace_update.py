@@ -1,7 +1,7 @@
 """Thunks of one training update (default config, NUM_STEPS rollout steps) by how often they run: once per
 simulation step, agent step, minibatch, epoch or update (issue 14, session 21):
 
-    QUADJAX_PROGRAM_CACHE=0 python results/issue14/s21/trace_update.py NUM_STEPS taught|untaught [--class "agent step"]
+    QUADJAX_PROGRAM_CACHE=0 python scripts/trace_update.py NUM_STEPS taught|untaught [--class "agent step"]
 
 NUM_STEPS must differ from epochs x minibatches (32), or those two classes merge. Traced times include the
 profiler's own cost per thunk, and a while loop's time includes its body's thunks (the sub-step loop is one
@@ -10,16 +10,11 @@ thunk of the agent step's class).
 
 from __future__ import annotations
 
-import collections
-import glob
-import gzip
-import json
-import shutil
 import sys
-import tempfile
 import time
 
 import jax
+from trace_fusions import traced_thunks  # scripts/, beside this file
 
 from quadjax import ppo, scaling
 from quadjax.config import default_config_path, load_yaml
@@ -41,17 +36,7 @@ def main() -> None:
     runner, _ = step(runner)
     jax.block_until_ready(runner)
     print("untraced update s", time.perf_counter() - t0)
-    out = tempfile.mkdtemp()
-    with jax.profiler.trace(out, create_perfetto_trace=True):
-        runner, _ = step(runner)
-        jax.block_until_ready(runner)
-    trace = json.load(gzip.open(glob.glob(f"{out}/**/*.trace.json.gz", recursive=True)[0]))
-    shutil.rmtree(out, ignore_errors=True)
-    total, calls = collections.Counter(), collections.Counter()
-    for e in trace["traceEvents"]:
-        if e.get("ph") == "X":
-            total[e["name"]] += e.get("dur", 0)
-            calls[e["name"]] += 1
+    total, calls = traced_thunks(lambda: step(runner)[0])
     print("traced total ms", total["ThunkExecutor::Execute (wait for completion)"] / 1e3)
     sub = getattr(trainer.env, "num_sim_substeps", 10)
     classes = {"sim step": steps * sub, "agent step": steps, "minibatch": config.num_epochs * config.num_minibatches,
