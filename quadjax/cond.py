@@ -12,7 +12,10 @@ element; vmapped with a batched predicate it runs ``true_fn`` (vmapped, for the 
 holds for *any* element, and every element takes its own branch's result -- the same numbers as the cond
 element by element, at the cost of the true branch for the elements that would not have taken it. Nested vmaps
 apply the rule at each level. The branches must be pure functions of their operands (pass every traced value
-they need as an operand: a value they close over would not be batched by the rule).
+they need as an operand: a value they close over would not be batched by the rule). Derivatives are the plain
+cond's (a `jax.custom_jvp` around the batching rule): `jax.grad`, `jax.jvp` and `jax.vmap` of either work;
+reverse mode *through* a vmapped any_cond (`jax.grad` of `jax.vmap`) does not -- JAX's `custom_vmap` has no
+transpose -- and nothing in quadjax differentiates through an environment's auto-reset.
 """
 
 from __future__ import annotations
@@ -37,6 +40,15 @@ def any_cond(pred: jax.Array, true_fn: Callable[..., Any], false_fn: Callable[..
     """``jax.lax.cond(pred, true_fn, false_fn, *operands)``, a branch (not a select) under `jax.vmap` too: see the
     module docstring."""
 
+    @jax.custom_jvp
+    def differentiable(p, *ops):  # derivatives: the plain cond's (custom_vmap has no reverse-mode rule)
+        return branch(p, *ops)
+
+    @differentiable.defjvp
+    def _jvp(primals, tangents):
+        p, ops, dops = primals[0], primals[1:], tangents[1:]
+        return jax.jvp(lambda *o: jax.lax.cond(p, true_fn, false_fn, *o), ops, dops)
+
     @jax.custom_batching.custom_vmap
     def branch(p, *ops):
         return jax.lax.cond(p, true_fn, false_fn, *ops)
@@ -56,4 +68,4 @@ def any_cond(pred: jax.Array, true_fn: Callable[..., Any], false_fn: Callable[..
             out = any_cond(jnp.any(p), mixed, lambda q, *o: false_v(*o), p, *ops)
         return out, jax.tree.map(lambda _: True, out)
 
-    return branch(pred, *operands)
+    return differentiable(pred, *operands)

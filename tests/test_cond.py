@@ -5,6 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from quadjax import cond as qcond
 
@@ -73,19 +74,15 @@ def test_nested_vmaps_and_an_unbatched_predicate():
     np.testing.assert_array_equal(shared[0], jax.vmap(jnp.cumsum)(x[0]) * y[0])
 
 
-def test_seeds_vmapped_keep_the_environments_reset_a_branch_with_the_same_numbers():
-    """`QuadEnv.batch_step` vmapped over seeds (as `train.py --num-seeds` runs it): as many conds as one seed's
-    step (the auto-reset stays a branch instead of generating worlds at every step), and the numbers of each
-    seed run alone, through steps where one seed's environments finish and the other's do not."""
+def _seed_rollouts(concrete: bool = True):
+    """Two seeds x 2 envs of `QuadEnv.batch_step` on beginner (8 random-action steps), seed 0's episodes 2 agent steps
+    older so that its time limit comes first: (rollout of one seed, states (2, ...), step keys (2, 2)); with
+    ``concrete`` False the states are shapes only (`jax.eval_shape`: nothing compiles)."""
     from quadjax import env as qenv
 
     env = qenv.make("beginner", max_sim_steps=60)
     params = env.default_params
     seeds, n, steps = 2, 2, 8
-    keys = jax.random.split(jax.random.PRNGKey(3), seeds * n).reshape(seeds, n, 2)
-    _, states = jax.vmap(env.batch_reset, in_axes=(0, None))(keys, params)
-    # seed 0's episodes 2 agent steps older: its time limit comes first
-    states = states.replace(sim_step=states.sim_step.at[0].add(20))
 
     def rollout(state, key):
         def body(s, k):
@@ -95,16 +92,53 @@ def test_seeds_vmapped_keep_the_environments_reset_a_branch_with_the_same_number
 
         return jax.lax.scan(body, state, jax.random.split(key, steps))
 
+    keys = jax.random.split(jax.random.PRNGKey(3), seeds * n).reshape(seeds, n, 2)
+    reset = jax.vmap(env.batch_reset, in_axes=(0, None))
     step_keys = jax.random.split(jax.random.PRNGKey(4), seeds)
-    one = jax.make_jaxpr(rollout)(jax.tree.map(lambda x: x[0], states), step_keys[0])
+    if not concrete:
+        return rollout, jax.eval_shape(reset, keys, params)[1], step_keys
+    states = reset(keys, params)[1]
+    return rollout, states.replace(sim_step=states.sim_step.at[0].add(20)), step_keys
+
+
+def test_seeds_vmapped_keep_the_environments_reset_a_branch():
+    """`QuadEnv.batch_step` vmapped over seeds (as `train.py --num-seeds` runs it) has as many conds as one seed's
+    step: the auto-reset stays a branch instead of generating worlds at every step (traced only)."""
+    rollout, states, step_keys = _seed_rollouts(concrete=False)
+    one_seed = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape[1:], x.dtype), states)
+    one = jax.make_jaxpr(rollout)(one_seed, step_keys[0])
     both = jax.make_jaxpr(jax.vmap(rollout))(states, step_keys)
     assert str(both).count("cond[") == str(one).count("cond[") >= 1
+
+
+@pytest.mark.slow
+def test_seeds_vmapped_give_each_seeds_numbers_where_one_resets_and_the_other_does_not():
+    """The numbers of each seed run alone, through steps where one seed's environments finish and the other's do
+    not (two compilations: ~60 s; the default suite's multi-seed training test covers the trainer)."""
+    rollout, states, step_keys = _seed_rollouts()
     _, (nav, reward, done) = jax.jit(jax.vmap(rollout))(states, step_keys)
     per_step = np.asarray(done).any(axis=2)  # (seeds, steps): some env of that seed finished
     assert (per_step[0] != per_step[1]).any(), "no step where one seed resets and the other does not"
     alone = jax.jit(rollout)
-    for i in range(seeds):
+    for i in range(2):
         _, (nav_i, reward_i, done_i) = alone(jax.tree.map(lambda x, i=i: x[i], states), step_keys[i])
         np.testing.assert_array_equal(done[i], done_i)
         np.testing.assert_allclose(nav[i], nav_i, rtol=1e-5, atol=1e-5)
         np.testing.assert_allclose(reward[i], reward_i, rtol=1e-5, atol=1e-6)
+
+
+def test_derivatives_are_the_plain_conds():
+    """`jax.grad` and `jax.jvp` of any_cond, and `jax.vmap` of its gradient, equal those of `lax.cond`."""
+    x = jnp.arange(4.0)
+
+    def loss(fn, p):
+        return lambda x: jnp.sum(fn(p, x, jnp.float32(2.0))[0])
+
+    for p in (True, False):
+        np.testing.assert_allclose(jax.grad(loss(_fn, p))(x), jax.grad(loss(_reference, p))(x))
+        np.testing.assert_allclose(jax.jvp(loss(_fn, p), (x,), (jnp.ones(4),))[1],
+                                   jax.jvp(loss(_reference, p), (x,), (jnp.ones(4),))[1])
+    xs, ps = jnp.arange(8.0).reshape(2, 4), jnp.array([True, False])
+    got = jax.vmap(lambda p, x: jax.grad(loss(_fn, p))(x))(ps, xs)
+    want = jax.vmap(lambda p, x: jax.grad(loss(_reference, p))(x))(ps, xs)
+    np.testing.assert_allclose(got, want)
