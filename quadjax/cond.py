@@ -4,8 +4,8 @@ Under `jax.vmap` with a batched predicate, `jax.lax.cond` becomes a `select`: bo
 element, every time. The environment's auto-reset (`quadjax.env.QuadEnv.batch_step`: generate new worlds only
 when some environment finished) and the trainer's bootstrap value of final observations are such conds; with
 the seeds of one training program vmapped (`train.py --num-seeds K`), the world generation of 64 environments
-then ran at every agent step, and three vmapped seeds stepped their environments 5x slower per agent step than
-one seed alone (`results/issue14/s21`).
+then ran at every agent step, and three vmapped seeds stepped their environments 8-10x slower per agent step
+than one seed alone (`results/issue14/s21/ab_seeds_teacher.txt`).
 
 `any_cond(pred, true_fn, false_fn, *operands)` is ``lax.cond(pred, true_fn, false_fn, *operands)`` for one
 element; vmapped with a batched predicate it runs ``true_fn`` (vmapped, for the whole batch) when the predicate
@@ -27,13 +27,9 @@ import jax
 import jax.numpy as jnp
 
 
-def _select(pred: jax.Array, on_true: Any, on_false: Any) -> Any:
-    """Per batch element (leading axis of ``pred``): ``on_true`` where ``pred``, else ``on_false``."""
-
-    def pick(a, b):
-        return jnp.where(pred.reshape(pred.shape + (1,) * (a.ndim - pred.ndim)), a, b)
-
-    return jax.tree.map(pick, on_true, on_false)
+def where_tree(cond: jax.Array, a: Any, b: Any) -> Any:
+    """``a`` where ``cond``, else ``b``, leaf by leaf of two pytrees of one structure (``cond`` broadcasts)."""
+    return jax.tree.map(lambda x, y: jnp.where(cond, x, y), a, b)
 
 
 def any_cond(pred: jax.Array, true_fn: Callable[..., Any], false_fn: Callable[..., Any], *operands: Any) -> Any:
@@ -63,7 +59,7 @@ def any_cond(pred: jax.Array, true_fn: Callable[..., Any], false_fn: Callable[..
             out = any_cond(p, true_v, false_v, *ops)
         else:
             def mixed(q, *o):  # some elements take the true branch: each its own branch's result
-                return _select(q, true_v(*o), false_v(*o))
+                return jax.vmap(where_tree)(q, true_v(*o), false_v(*o))
 
             out = any_cond(jnp.any(p), mixed, lambda q, *o: false_v(*o), p, *ops)
         return out, jax.tree.map(lambda _: True, out)

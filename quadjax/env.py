@@ -38,7 +38,7 @@ from quadjax import reward as qreward
 from quadjax import scenarios as qscen
 from quadjax import spaces as qspaces
 from quadjax import vec3
-from quadjax.cond import any_cond
+from quadjax.cond import any_cond, where_tree
 from quadjax.controller import ControllerState, control, init_controller
 from quadjax.dynamics import rotation_matrix, safe_step
 from quadjax.params import ControllerGains, QuadParams, check_range
@@ -229,10 +229,6 @@ def action_kind(params: EnvParams):
     return qregistry.resolve(qregistry.ACTIONS, params.action, "EnvParams.action")
 
 
-def _where_tree(cond: jax.Array, a, b):
-    return jax.tree.map(lambda x, y: jnp.where(cond, x, y), a, b)
-
-
 class QuadEnv:
     """Quadcopter path following with LiDAR collision avoidance. Stateless: all state is in `EnvState`."""
 
@@ -412,7 +408,7 @@ class QuadEnv:
             r = qreward.step_reward(dist, r_ca, crashed, params.reward)
             r = r + qreward.progress_reward(u_path_new - u_path, params.reward)
             quad = jnp.where(alive, quad_new, quad)
-            memory = _where_tree(alive, memory_new, memory)
+            memory = where_tree(alive, memory_new, memory)
             u_path = jnp.where(alive, u_path_new, u_path)
             acc = {
                 "reward": acc["reward"] + jnp.where(alive, r, 0.0),
@@ -499,8 +495,8 @@ class QuadEnv:
         done = terminated | truncated
         obs_reset, state_reset = self.reset_env(k_reset, params)
         info["final_obs"] = obs
-        state = _where_tree(done, state_reset, new_state)
-        obs = _where_tree(done, obs_reset, obs)
+        state = where_tree(done, state_reset, new_state)
+        obs = where_tree(done, obs_reset, obs)
         return obs, state, reward, terminated, truncated, info
 
     def reset(self, key: jax.Array, params: EnvParams) -> tuple[Obs, EnvState]:
@@ -528,7 +524,7 @@ class QuadEnv:
 
         def do_reset(obs, new_states, done, k_reset, params):
             obs_r, states_r = self.batch_reset(k_reset, params)
-            sel = jax.vmap(_where_tree)
+            sel = jax.vmap(where_tree)
             return sel(done, obs_r, obs), sel(done, states_r, new_states)
 
         # a branch even with the seeds of a training program vmapped (`quadjax.cond`)

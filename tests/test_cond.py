@@ -10,11 +10,6 @@ import pytest
 from quadjax import cond as qcond
 
 
-def _primitives(jaxpr) -> str:
-    """A jaxpr's text (sub-jaxprs included), to look for primitives by name."""
-    return str(jaxpr)
-
-
 def _expensive(x, y):  # the branch that must not run for every element: a marker primitive (cumsum)
     return jnp.cumsum(x) * y, y + 1.0
 
@@ -52,8 +47,8 @@ def test_vmapped_with_a_batched_predicate_is_a_branch_with_each_elements_result(
     none = jax.vmap(_fn, in_axes=(0, 0, None))(jnp.zeros(3, bool), x, y)
     np.testing.assert_array_equal(none[0], x)
     np.testing.assert_array_equal(none[1], jnp.full(3, 3.0))
-    ours = _primitives(jax.make_jaxpr(jax.vmap(_fn, in_axes=(0, 0, None)))(p, x, y))
-    plain = _primitives(jax.make_jaxpr(jax.vmap(_reference, in_axes=(0, 0, None)))(p, x, y))
+    ours = str(jax.make_jaxpr(jax.vmap(_fn, in_axes=(0, 0, None)))(p, x, y))
+    plain = str(jax.make_jaxpr(jax.vmap(_reference, in_axes=(0, 0, None)))(p, x, y))
     assert "cond[" in ours and "cond[" not in plain  # lax.cond vmapped runs the cumsum for every element
     assert "cumsum" in plain
 
@@ -68,7 +63,7 @@ def test_nested_vmaps_and_an_unbatched_predicate():
             want = _reference(bool(p[i, j]), x[i, j], y[i])
             for a, b in zip(got, want, strict=True):
                 np.testing.assert_array_equal(a[i, j], b)
-    assert "cond[" in _primitives(jax.make_jaxpr(jax.vmap(jax.vmap(_fn, in_axes=(0, 0, None))))(p, x, y))
+    assert "cond[" in str(jax.make_jaxpr(jax.vmap(jax.vmap(_fn, in_axes=(0, 0, None))))(p, x, y))
     # the predicate shared by the batch: one cond of the vmapped branches
     shared = jax.vmap(_fn, in_axes=(None, 0, None))(jnp.asarray(True), x[0], y[0])
     np.testing.assert_array_equal(shared[0], jax.vmap(jnp.cumsum)(x[0]) * y[0])
