@@ -26,6 +26,7 @@ the training *run* around this program (run directory, checkpoints, resume, call
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from functools import partial
 from typing import Any, NamedTuple
@@ -48,6 +49,10 @@ Obs = dict[str, jax.Array]
 Metrics = dict[str, jax.Array]
 
 #: Per-episode quantities reported as means over the episodes that ended during an update (NaN if none).
+# States per teacher call when labelling a rollout (`make_trainer`'s label_rollout): the default config's 512
+# labels per update in 32 calls of 16 (256 calls of 2 in the rollout: 70 -> 56 ms per update, issue 14 session 22;
+# in one call of 512 the planner's sphere loop runs as often as the most crowded state needs, 120 ms).
+TEACHER_CHUNK = 16
 EPISODE_RATE_KEYS = ("success", "collision", "timeout", "diverged", "below_min_reward")
 EPISODE_MEAN_KEYS = ("episode_return", "episode_length", "ape_m", "progression")
 
@@ -283,6 +288,25 @@ def make_trainer(
             )
         return RunnerState(train_state, env_state, obs, obs_norm, key, jnp.zeros((), jnp.int32), buffer)
 
+    def label_rollout(pick: jax.Array, states: Any, env_params: Any) -> tuple[jax.Array, jax.Array]:
+        """The teacher's labels of the states picked at every rollout step (``pick`` (steps, labels_per_step),
+        ``states`` those envs' states, stacked the same way): (labels (steps, num_envs, ...) with zeros where no
+        env was picked, the picked labels (steps, labels_per_step, ...)).
+
+        The labels depend on the states only, so they are computed after the rollout, ``TEACHER_CHUNK``
+        states per call (a `jax.lax.map` of vmapped chunks) instead of ``labels_per_step`` per rollout step:
+        the plan's sequential loops then run ~8x fewer times, on wider arrays. Each state's label is the same
+        number either way (the teacher is a per-state function under vmap)."""
+        steps = pick.shape[0]
+        total = steps * labels_per_step
+        chunk = math.gcd(total, TEACHER_CHUNK)
+        flat = jax.tree.map(lambda x: x.reshape((total // chunk, chunk, *x.shape[2:])), states)
+        taught = jax.lax.map(lambda s: teacher(s, env_params), flat)
+        taught = taught.reshape((steps, labels_per_step, *taught.shape[2:]))
+        check_labels(taught.shape[2:])
+        labels = jnp.zeros((steps, num_envs, *taught.shape[2:]), jnp.float32)
+        return labels.at[jnp.arange(steps)[:, None], pick].set(taught), taught
+
     # -----------------------------------------------------------------------------------------------------
     def update(runner: RunnerState, env_params: Any, teach: bool = True) -> tuple[RunnerState, Metrics]:
         """One PPO iteration: rollout, GAE, epochs of minibatch updates.
@@ -307,11 +331,10 @@ def make_trainer(
                 weight = config.bc_label_floor + near
                 pick = jax.random.choice(jax.random.fold_in(step_key, 1), num_envs, (labels_per_step,), replace=False,
                                          p=weight / jnp.sum(weight))
-                taught = teacher(jax.tree.map(lambda x: x[pick], env_state), env_params)
-                check_labels(taught.shape[1:])
-                label = jnp.zeros((num_envs, *taught.shape[1:]), jnp.float32).at[pick].set(taught)
+                # the picked states; the teacher labels them all after the rollout (`label_rollout`)
+                picked = (pick, jax.tree.map(lambda x: x[pick], env_state))
                 label_mask = jnp.zeros((num_envs,), jnp.float32).at[pick].set(1.0)
-                fresh = (jax.tree.map(lambda x: x[pick], obs), taught) if use_buffer else None  # raw, for the buffer
+                fresh = jax.tree.map(lambda x: x[pick], obs) if use_buffer else None  # raw, for the buffer
             k_action, k_env = jax.random.split(step_key)
             policy_obs = norm(obs_norm, obs)
             mean, log_std, value = network.apply(train_state.params, policy_obs)
@@ -333,11 +356,15 @@ def make_trainer(
                 policy_obs, action, log_prob, value, reward * config.reward_scale, terminated, done, final_value
             )
             stats = episode_sums(info, done, reward)
-            return (env_state, obs, obs_norm), (transition, stats, (label, label_mask, fresh) if distill else None)
+            return (env_state, obs, obs_norm), (transition, stats, (picked, label_mask, fresh) if distill else None)
 
         (env_state, obs, obs_norm), (traj, stats, taught) = jax.lax.scan(
             env_step, (runner.env_state, runner.obs, runner.obs_norm), jax.random.split(k_rollout, num_steps)
         )
+        if distill:
+            picked, label_mask, fresh_obs = taught
+            labels, fresh_labels = label_rollout(*picked, env_params)
+            taught = labels, label_mask, None if fresh_obs is None else (fresh_obs, fresh_labels)
 
         # 2. advantages ----------------------------------------------------------------------------------
         _, _, last_value = network.apply(train_state.params, norm(obs_norm, obs))
