@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # usage: ab_bench.sh BASE_TREE HEAD_TREE ROUNDS OUTFILE  -- python -m quadjax.bench train --json, alternately
-. /work/main/.venv/bin/activate
+. "$(cd "$(dirname "$0")/../../.." && pwd)/.venv/bin/activate"
 for r in $(seq 1 $3); do
   for side in base head; do
     tree=$1; [ $side = head ] && tree=$2
