@@ -48,11 +48,11 @@ from quadjax.spaces import ACTION_SPACE, action_space
 Obs = dict[str, jax.Array]
 Metrics = dict[str, jax.Array]
 
-#: Per-episode quantities reported as means over the episodes that ended during an update (NaN if none).
 # States per teacher call when labelling a rollout (`make_trainer`'s label_rollout): the default config's 512
 # labels per update in 32 calls of 16 (256 calls of 2 in the rollout: 70 -> 56 ms per update, issue 14 session 22;
 # in one call of 512 the planner's sphere loop runs as often as the most crowded state needs, 120 ms).
 TEACHER_CHUNK = 16
+#: Per-episode quantities reported as means over the episodes that ended during an update (NaN if none).
 EPISODE_RATE_KEYS = ("success", "collision", "timeout", "diverged", "below_min_reward")
 EPISODE_MEAN_KEYS = ("episode_return", "episode_length", "ape_m", "progression")
 
