@@ -288,10 +288,11 @@ def make_trainer(
             )
         return RunnerState(train_state, env_state, obs, obs_norm, key, jnp.zeros((), jnp.int32), buffer)
 
-    def label_rollout(pick: jax.Array, states: Any, env_params: Any) -> tuple[jax.Array, jax.Array]:
+    def label_rollout(pick: jax.Array, states: Any, env_params: Any) -> tuple[jax.Array, jax.Array, jax.Array]:
         """The teacher's labels of the states picked at every rollout step (``pick`` (steps, labels_per_step),
         ``states`` those envs' states, stacked the same way): (labels (steps, num_envs, ...) with zeros where no
-        env was picked, the picked labels (steps, labels_per_step, ...)).
+        env was picked, the mask (steps, num_envs) of the picked envs, the picked labels (steps, labels_per_step,
+        ...)).
 
         The labels depend on the states only, so they are computed after the rollout, ``TEACHER_CHUNK``
         states per call (a `jax.lax.map` of vmapped chunks) instead of ``labels_per_step`` per rollout step:
@@ -304,8 +305,9 @@ def make_trainer(
         taught = jax.lax.map(lambda s: teacher(s, env_params), flat)
         taught = taught.reshape((steps, labels_per_step, *taught.shape[2:]))
         check_labels(taught.shape[2:])
-        labels = jnp.zeros((steps, num_envs, *taught.shape[2:]), jnp.float32)
-        return labels.at[jnp.arange(steps)[:, None], pick].set(taught), taught
+        rows = jnp.arange(steps)[:, None]
+        labels = jnp.zeros((steps, num_envs, *taught.shape[2:]), jnp.float32).at[rows, pick].set(taught)
+        return labels, jnp.zeros((steps, num_envs), jnp.float32).at[rows, pick].set(1.0), taught
 
     # -----------------------------------------------------------------------------------------------------
     def update(runner: RunnerState, env_params: Any, teach: bool = True) -> tuple[RunnerState, Metrics]:
@@ -332,9 +334,8 @@ def make_trainer(
                 pick = jax.random.choice(jax.random.fold_in(step_key, 1), num_envs, (labels_per_step,), replace=False,
                                          p=weight / jnp.sum(weight))
                 # the picked states; the teacher labels them all after the rollout (`label_rollout`)
-                picked = (pick, jax.tree.map(lambda x: x[pick], env_state))
-                label_mask = jnp.zeros((num_envs,), jnp.float32).at[pick].set(1.0)
-                fresh = jax.tree.map(lambda x: x[pick], obs) if use_buffer else None  # raw, for the buffer
+                picked = (pick, jax.tree.map(lambda x: x[pick], env_state),
+                          jax.tree.map(lambda x: x[pick], obs) if use_buffer else None)  # raw obs, for the buffer
             k_action, k_env = jax.random.split(step_key)
             policy_obs = norm(obs_norm, obs)
             mean, log_std, value = network.apply(train_state.params, policy_obs)
@@ -356,15 +357,16 @@ def make_trainer(
                 policy_obs, action, log_prob, value, reward * config.reward_scale, terminated, done, final_value
             )
             stats = episode_sums(info, done, reward)
-            return (env_state, obs, obs_norm), (transition, stats, (picked, label_mask, fresh) if distill else None)
+            return (env_state, obs, obs_norm), (transition, stats, picked if distill else None)
 
-        (env_state, obs, obs_norm), (traj, stats, taught) = jax.lax.scan(
+        (env_state, obs, obs_norm), (traj, stats, picked) = jax.lax.scan(
             env_step, (runner.env_state, runner.obs, runner.obs_norm), jax.random.split(k_rollout, num_steps)
         )
+        labels, label_mask, fresh = None, None, None  # None: nothing to shuffle
         if distill:
-            picked, label_mask, fresh_obs = taught
-            labels, fresh_labels = label_rollout(*picked, env_params)
-            taught = labels, label_mask, None if fresh_obs is None else (fresh_obs, fresh_labels)
+            pick, states, fresh_obs = picked
+            labels, label_mask, fresh_labels = label_rollout(pick, states, env_params)
+            fresh = None if fresh_obs is None else (fresh_obs, fresh_labels)
 
         # 2. advantages ----------------------------------------------------------------------------------
         _, _, last_value = network.apply(train_state.params, norm(obs_norm, obs))
@@ -414,7 +416,6 @@ def make_trainer(
             grad_norm = optax.tree.norm(grads)
             return train_state.apply_gradients(grads=grads), (terms, grad_norm, bc)
 
-        labels, label_mask, fresh = taught if distill else (None, None, None)  # None: nothing to shuffle
         flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets, labels, label_mask)
         flat = jax.tree.map(lambda x: x.reshape((batch_size, *x.shape[2:])), flat)
 
