@@ -3,42 +3,6 @@ state (``donate_argnums=0``), in one process, called alternately (each side carr
 
     QUADJAX_PROGRAM_CACHE=0 python results/issue14/s23/ab_donate.py taught|untaught [CALLS]
 """
-import statistics
-import sys
-import time
+from ab_common import alternate, compile_update  # this folder
 
-import jax
-
-from quadjax import ppo, scaling
-from quadjax.config import default_config_path, load_yaml
-
-config = load_yaml(default_config_path())
-teach = (sys.argv[1] if len(sys.argv) > 1 else "taught") == "taught"
-calls = int(sys.argv[2]) if len(sys.argv) > 2 else 8
-trainer = ppo.make_trainer(config)
-scaled = scaling.ScaledTrainer(trainer, 1, scaling.make_mesh(None))
-update = trainer.update if teach else trainer.update_untaught
-
-
-def build(donate: bool):
-    runner = jax.block_until_ready(scaled.init())
-    kw = {"donate_argnums": 0} if donate else {}
-    f = jax.jit(lambda r, p: update(r, p), **kw).lower(runner, scaled.env_params).compile()
-    return f, runner
-
-
-progs = {"keep": build(False), "donate": build(True)}
-state = {}
-for k, (f, r) in progs.items():
-    state[k] = jax.block_until_ready(f(r, scaled.env_params)[0])
-times = {k: [] for k in progs}
-for _ in range(calls):
-    for k, (f, _r) in progs.items():
-        t0 = time.perf_counter()
-        state[k] = jax.block_until_ready(f(state[k], scaled.env_params)[0])
-        times[k].append(time.perf_counter() - t0)
-a, b = (jax.tree.leaves(state[k]) for k in progs)
-print("bitwise equal:", all(bool((x == y).all()) for x, y in zip(a, b, strict=True)))
-for k, v in times.items():
-    med = statistics.median(v)
-    print(k, "median s", round(med, 4), "min", round(min(v), 4), "agent steps/s", round(config.batch_size / med))
+alternate({"keep": compile_update(), "donate": compile_update(donate_argnums=0)})
