@@ -33,8 +33,11 @@ def step_all(keys, state, actions):
 
 def step_split(keys, state, actions):
     size = n // groups
-    outs = [env.batch_step(keys[g * size:(g + 1) * size], jax.tree.map(lambda x: x[g * size:(g + 1) * size], state),
-                           actions[g * size:(g + 1) * size], params) for g in range(groups)]
+    outs = []
+    for g in range(groups):
+        part = slice(g * size, (g + 1) * size)
+        outs.append(env.batch_step(keys[part], jax.tree.map(lambda x, part=part: x[part], state), actions[part],
+                                   params))
     return jax.tree.map(lambda *xs: jnp.concatenate(xs), *outs)
 
 
