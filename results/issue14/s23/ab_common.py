@@ -28,9 +28,9 @@ def compile_update(**jit_kwargs):
     return f, runner
 
 
-def alternate(progs: dict) -> None:
+def alternate(progs: dict, compare: bool = True) -> None:
     """Warm each program up, call them in turn ``calls`` times, print whether their runners ended bitwise
-    equal and each one's median / min seconds per update."""
+    equal (``compare``) and each one's median / min seconds per update."""
     state = {k: jax.block_until_ready(f(r, scaled.env_params)[0]) for k, (f, r) in progs.items()}
     times = {k: [] for k in progs}
     for _ in range(calls):
@@ -39,7 +39,9 @@ def alternate(progs: dict) -> None:
             state[k] = jax.block_until_ready(f(state[k], scaled.env_params)[0])
             times[k].append(time.perf_counter() - t0)
     a, b = (jax.tree.leaves(state[k]) for k in list(progs)[:2])
-    print("bitwise equal after", calls + 1, "updates:", all(bool((x == y).all()) for x, y in zip(a, b, strict=True)))
+    if compare:
+        print("bitwise equal after", calls + 1, "updates:",
+              all(bool((x == y).all()) for x, y in zip(a, b, strict=True)))
     for k, v in times.items():
         med = statistics.median(v)
         print(k, "median s", round(med, 4), "min", round(min(v), 4), "agent steps/s", round(config.batch_size / med))
