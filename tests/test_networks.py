@@ -12,7 +12,14 @@ from quadjax.networks import ActorCritic, LidarEncoder, StridedConv, circular_pa
 
 
 def _init(net: nn.Module, obs):
-    return net.init(jax.random.PRNGKey(0), obs)
+    """The module's parameters, initialised by one compiled program (op by op, the init compiles dozens of
+    small programs: most of this file's time on an empty compilation cache)."""
+    return jax.jit(net.init)(jax.random.PRNGKey(0), obs)
+
+
+def _param_shapes(net: nn.Module, obs):
+    """The parameters' shapes alone (`jax.eval_shape`: nothing is compiled)."""
+    return jax.eval_shape(net.init, jax.random.PRNGKey(0), obs)
 
 
 def numpy_circular_conv(image: np.ndarray, kernel: np.ndarray, bias: float, stride: int, wrap_rows: bool):
@@ -40,7 +47,7 @@ def numpy_circular_conv(image: np.ndarray, kernel: np.ndarray, bias: float, stri
 
 def test_thesis_network_has_34399_parameters():
     # ERRATA: conv (26) + Linear(64->32) (2080) + actor 44-128-64-32-2 (16162) + critic (16129) + log-std (2)
-    params = _init(ActorCritic(), example_obs((1,)))
+    params = _param_shapes(ActorCritic(), example_obs((1,)))
     assert param_count(params) == 34_399
 
 
@@ -55,7 +62,7 @@ def test_thesis_network_has_34399_parameters():
     ],
 )
 def test_configurable_sizes(kwargs, expected):
-    assert param_count(_init(ActorCritic(**kwargs), example_obs((1,)))) == expected
+    assert param_count(_param_shapes(ActorCritic(**kwargs), example_obs((1,)))) == expected
 
 
 @pytest.mark.parametrize("batch", [(), (3,), (2, 5)])
@@ -66,7 +73,7 @@ def test_output_shapes_for_any_batch_shape(batch):
         "lidar": jax.random.uniform(jax.random.PRNGKey(1), (*batch, 15, 15)),
         "nav": jax.random.normal(jax.random.PRNGKey(2), (*batch, 12)),
     }
-    mean, log_std, value = net.apply(params, obs)
+    mean, log_std, value = jax.jit(net.apply)(params, obs)
     assert mean.shape == (*batch, 2) and log_std.shape == (2,) and value.shape == batch
     assert np.all(np.abs(np.asarray(mean)) < 0.5)  # policy head starts small (orthogonal gain 0.01)
     np.testing.assert_array_equal(np.asarray(log_std), 0.0)
@@ -172,7 +179,7 @@ def test_gradients_reach_every_parameter():
         mean, log_std, value = net.apply(p, obs)
         return jnp.sum(mean) + jnp.sum(value) + jnp.sum(log_std)
 
-    grads = jax.grad(loss)(params)
+    grads = jax.jit(jax.grad(loss))(params)
     for path, g in jax.tree_util.tree_flatten_with_path(grads)[0]:
         assert np.any(np.asarray(g) != 0.0), jax.tree_util.keystr(path)
 
