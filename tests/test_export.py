@@ -136,8 +136,12 @@ def test_other_architecture_exports_match_jax(recorded_obs, tmp_path):
                                       share_encoder=True, encoder_features=0, activation="relu", obs_norm="all",
                                       actor_hidden=(16,))
     network = ppo.make_network(config)
-    params = network.init(jax.random.PRNGKey(1), {k: v[:1] for k, v in recorded_obs.items()})
-    params = jax.tree.map(lambda x: x + 0.1 * jax.random.normal(jax.random.PRNGKey(2), x.shape), params)
+
+    def random_params():  # one compiled program (op by op, init and noise compile ~100 small ones)
+        params = network.init(jax.random.PRNGKey(1), {k: v[:1] for k, v in recorded_obs.items()})
+        return jax.tree.map(lambda x: x + 0.1 * jax.random.normal(jax.random.PRNGKey(2), x.shape), params)
+
+    params = jax.jit(random_params)()
     norm = obs_norm_init({k: v.shape[1:] for k, v in recorded_obs.items()})
     rng = np.random.default_rng(0)
     norm = norm.replace(mean={k: jnp.asarray(rng.normal(0, 0.2, v.shape), jnp.float32) for k, v in norm.mean.items()},
