@@ -33,13 +33,20 @@ class _Handler(logging.Handler):
                 acc[current["test"]][kind] += float(m.group(1))
 
 
-def pytest_configure(config):
-    handler = _Handler()
+LOGGERS = ("jax._src.dispatch", "jax._src.interpreters.pxla", "jax._src.compiler", "jax._src.pjit")
+
+
+def attach(handler: logging.Handler, names=LOGGERS) -> None:
+    """Send JAX's debug log of tracing, lowering and compilation to ``handler``."""
     handler.setLevel(logging.DEBUG)
-    for name in ("jax._src.dispatch", "jax._src.interpreters.pxla", "jax._src.compiler", "jax._src.pjit"):
+    for name in names:
         logger = logging.getLogger(name)
         logger.setLevel(logging.DEBUG)
         logger.addHandler(handler)
+
+
+def pytest_configure(config):
+    attach(_Handler())
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -11,9 +11,14 @@ import json
 import logging
 import os
 import re
+import sys
 import time
+from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "s22"))
+from compiletimes import LOGGERS, attach  # noqa: E402  (session 22's plugin: its logger wiring)
 
 COMPILE = re.compile(r"Finished XLA compilation of (.*) in ([0-9.e-]+) sec")
 HIT = re.compile(r"[Pp]ersistent compilation cache hit for '([^']*)'")
@@ -35,22 +40,14 @@ class _Handler(logging.Handler):
 
 
 def pytest_configure(config):
-    handler = _Handler()
-    handler.setLevel(logging.DEBUG)
-    for name in ("jax._src.dispatch", "jax._src.interpreters.pxla", "jax._src.compiler", "jax._src.pjit",
-                 "jax._src.compilation_cache"):
-        logger = logging.getLogger(name)
-        logger.setLevel(logging.DEBUG)
-        logger.addHandler(handler)
+    attach(_Handler(), (*LOGGERS, "jax._src.compilation_cache"))
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item, nextitem):
-    current["test"] = item.nodeid
-    t0 = time.perf_counter()
+    current["test"], t0 = item.nodeid, time.perf_counter()
     yield
-    walls[item.nodeid] = time.perf_counter() - t0
-    current["test"] = None
+    walls[item.nodeid], current["test"] = time.perf_counter() - t0, None
 
 
 def pytest_unconfigure(config):
