@@ -243,15 +243,21 @@ def test_project_points_against_a_brute_force_numpy_binning():
 def test_a_scan_projected_from_its_own_pose_is_the_scan():
     """Every return lies on its own ray, so the returns of a scan registered into the pose it was taken from
     give the scan back (the pole rows as their maximum): the inversion of eq 3.30 and the binning agree."""
-    world = qscen.generate_world(jax.random.PRNGKey(0), qscen.named_spec("dead_end", 128))
+    spec = qscen.named_spec("dead_end", 128)
+    world = jax.jit(lambda key: qscen.generate_world(key, spec))(jax.random.PRNGKey(0))
+
+    @jax.jit  # one program each (op by op, the world, the scan and the projection compile ~160 small ones)
+    def scan_and_projection(pos, euler):
+        scan = qlidar.scan(pos, euler, world.centers, world.radii, world.mask)
+        return scan, qlidar.project_points(pos, euler, *qlidar.hit_points(pos, euler, scan))
+
     rng = np.random.default_rng(1)
     for _ in range(3):
         pos = jnp.asarray([30.0, 0.5, 0.0] + rng.normal(size=3), jnp.float32)
         euler = jnp.asarray(rng.normal(size=3) * 0.3, jnp.float32)
-        scan = qlidar.scan(pos, euler, world.centers, world.radii, world.mask)
+        scan, image = scan_and_projection(pos, euler)
         assert int(jnp.sum(scan > 0)) > 8
-        image = np.asarray(qlidar.project_points(pos, euler, *qlidar.hit_points(pos, euler, scan)))
-        s = np.asarray(scan)
+        image, s = np.asarray(image), np.asarray(scan)
         np.testing.assert_allclose(image[1:-1], s[1:-1], atol=1e-5)
         np.testing.assert_allclose(image[[0, -1], 0], s[[0, -1]].max(axis=1), atol=1e-5)
 
