@@ -82,15 +82,20 @@ def test_the_planner_labels_the_spherical_action_toward_its_plan(sph):
     params = env.default_params
     _, state = env.reset(jax.random.PRNGKey(4), params)
     u = float(state.world.path.length) / 2.0 - 12.0  # 12 m before the sphere on the path: a detour is planned
-    p0 = qpath.evaluate(state.world.path, jnp.float32(u))[0]
-    state = state.replace(quad=state.quad.at[0:3].set(p0), u_path=jnp.float32(u))
     plan = planner.TEACHERS["local"]
-    offset, _ = planner.plan_offset(*planner._plan_args(state, params, plan))
+
+    @jax.jit  # one program (op by op, the plans compile ~130 small ones)
+    def plan_and_waypoint(state, u):
+        p0 = qpath.evaluate(state.world.path, u)[0]
+        state = state.replace(quad=state.quad.at[0:3].set(p0), u_path=u)
+        offset, _ = planner.plan_offset(*planner._plan_args(state, params, plan))
+        action = planner.planner_action(state, params, plan)
+        target = qpath.evaluate(state.world.path, u + params.lookahead_m)[0] + offset
+        return p0, offset, action, target, spherical.waypoint(state.world.path, u, p0, action, params.waypoint_radius_m)
+
+    p0, offset, action, target, w = plan_and_waypoint(state, jnp.float32(u))
     assert float(jnp.linalg.norm(offset)) > 0.5
-    action = planner.planner_action(state, params, plan)
     assert action.shape == (3,)
-    target = qpath.evaluate(state.world.path, jnp.float32(u + params.lookahead_m))[0] + offset
-    w = spherical.waypoint(state.world.path, state.u_path, p0, action, params.waypoint_radius_m)
     np.testing.assert_allclose(np.asarray(w - p0), np.asarray(
         (target - p0) * jnp.minimum(1.0, params.waypoint_radius_m / jnp.linalg.norm(target - p0))), atol=2e-3)
 
