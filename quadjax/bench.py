@@ -3,13 +3,27 @@
 Prints simulator, environment or full-training throughput (steps per second, compile seconds, device);
 ``all`` runs the three with their defaults and prints simulator steps/s, agent steps/s and training
 steps/s in one object. The measurements live in `quadjax.benchmark`.
+
+Every result also carries the machine's load: ``cpus`` and the 1-minute load average before and after the
+measurement (``load_before`` / ``load_after``; None where the OS has none). On the shared 2-vCPU development
+machine the same program reads up to 2x apart between a quiet and a loaded hour (issue 14), so a figure taken
+with the load average well above the benchmark's own ~1 is not comparable with one taken on a quiet machine.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+
+
+def load_average() -> float | None:
+    """The 1-minute load average (runnable processes, all users), or None where the OS does not report one."""
+    try:
+        return round(os.getloadavg()[0], 2)
+    except (AttributeError, OSError):
+        return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from quadjax import benchmark
 
+    load_before = load_average()
     if args.what == "sim":
         res = benchmark.bench_sim(args.num_envs, args.scenario, args.agent_steps)
     elif args.what == "env":
@@ -57,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                                     num_seeds=args.num_seeds, devices=args.devices, repeats=args.repeats)
     else:
         res = benchmark.bench_all()
+    res.update(cpus=os.cpu_count(), load_before=load_before, load_after=load_average())
     if args.json:
         print(json.dumps(res))
     else:

@@ -75,9 +75,10 @@ def main() -> None:
             runs: dict[str, list[dict]] = {"base": [], "head": []}
             for r in range(a.rounds):
                 for name, tree in sides.items():
-                    runs[name].append(bench_all(tree))
-                    print(f"round {r + 1} {name}: " + ", ".join(f"{k} {runs[name][-1][k]:,.0f}" for k in KEYS),
-                          flush=True)
+                    load = os.getloadavg()[0]  # the base's own benchmark may predate the load fields
+                    runs[name].append({**bench_all(tree), "load_before": round(load, 2)})
+                    print(f"round {r + 1} {name}: " + ", ".join(f"{k} {runs[name][-1][k]:,.0f}" for k in KEYS)
+                          + f" (load average before {load:.2f})", flush=True)
             startup, startups = {}, {"base": [], "head": []}
             if not a.no_startup:
                 for name, tree in sides.items():

@@ -15,6 +15,7 @@ def test_bench_sim_prints_one_json_object(capsys):
     assert result["num_envs"] == 2 and result["scenario"] == "beginner"
     assert result["sim_steps_per_s"] == pytest.approx(10 * result["agent_steps_per_s"])
     assert result["sim_steps_per_s"] > 0 and result["device"].startswith("1 x ")
+    assert result["cpus"] >= 1 and result["load_before"] >= 0.0 and result["load_after"] >= 0.0
 
 
 @pytest.mark.parametrize(
