@@ -319,8 +319,13 @@ def test_bench_train_reports_throughput():
 # ---------------------------------------------------------------------------------------------------------
 def test_ppo_learns_to_avoid_an_obstacle_on_the_path(smoke, tmp_path):
     """A 30 m path with a 3 m sphere across it, 12 m ahead: the untrained policy (mean action ~0, i.e. the
-    controller alone) collides every time; after 40 updates (41 k agent steps) of the smoke config the
-    deterministic policy flies around it and reaches the end.
+    controller alone) collides every time; within 100 updates (102 k agent steps) of the smoke config the
+    deterministic policy flies around it and reaches the end (evaluated every 10 updates; the test stops at the
+    first evaluation that passes).
+
+    When it learns depends on float32 rounding, so on the CPU: seed 1 passed after 40 updates on the machines of
+    sessions 1-23 and needs 60 on an AVX2-only AMD EPYC (session 24; seeds 2 and 3 there: 20 and 50,
+    `results/issue14/s24/dodge_probe.py`). A fixed update count was a test of the CPU, not of learning.
 
     The smoke fixture's compiled program is reused: the world is only different environment parameters."""
     config, trainer, init, _ = smoke
@@ -336,13 +341,20 @@ def test_ppo_learns_to_avoid_an_obstacle_on_the_path(smoke, tmp_path):
 
     runner = init(ppo.seed_key(dodge.seed), env_params)
     before = evaluate(runner.train_state.params, runner.obs_norm, env_params)
-    losses = []
-    for _ in range(40):
+    assert before["eval_success_rate"] == 0.0 and before["eval_collision_rate"] == 1.0, before
+
+    def learned(result) -> bool:
+        return result["eval_success_rate"] >= 0.75 and result["eval_collision_rate"] <= 0.25
+
+    losses, after = [], before
+    for update in range(1, 101):
         runner, metrics = trainer.run_updates(runner, 1, env_params)
         losses.append(float(metrics["loss_total"][0]))
-    after = evaluate(runner.train_state.params, runner.obs_norm, env_params)
-    assert before["eval_success_rate"] == 0.0 and before["eval_collision_rate"] == 1.0, before
-    assert after["eval_success_rate"] >= 0.75 and after["eval_collision_rate"] <= 0.25, after
+        if update % 10 == 0:
+            after = evaluate(runner.train_state.params, runner.obs_norm, env_params)
+            if learned(after):
+                break
+    assert learned(after), (len(losses), after)
     assert np.all(np.isfinite(losses))
     assert to_dict(dodge)["scenario"] == str(world)
 
