@@ -4,10 +4,11 @@ Prints simulator, environment or full-training throughput (steps per second, com
 ``all`` runs the three with their defaults and prints simulator steps/s, agent steps/s and training
 steps/s in one object. The measurements live in `quadjax.benchmark`.
 
-Every result also carries the machine's load: ``cpus`` and the 1-minute load average before and after the
-measurement (``load_before`` / ``load_after``; None where the OS has none). On the shared 2-vCPU development
-machine the same program reads up to 2x apart between a quiet and a loaded hour (issue 14), so a figure taken
-with the load average well above the benchmark's own ~1 is not comparable with one taken on a quiet machine.
+Every result also carries the machine: ``cpu`` (model and widest vector ISA), ``cpus`` and the 1-minute load
+average before and after the measurement (``load_before`` / ``load_after``; None where the OS has none). On the
+shared 2-vCPU development machine the same program reads up to 2x apart between a quiet and a loaded hour
+(issue 14), so a figure taken with the load average well above the benchmark's own ~1 is not comparable with one
+taken on a quiet machine, nor one taken on another CPU model.
 """
 
 from __future__ import annotations
@@ -16,6 +17,27 @@ import argparse
 import json
 import os
 import sys
+
+
+def cpu_description() -> str | None:
+    """``"<model name>, family F model M, <widest vector ISA>"`` from /proc/cpuinfo (Linux), else None.
+
+    Two machines of one kind can carry different CPUs (session 24 found an AVX2-only EPYC where earlier sessions'
+    rounding differed), and the vector ISA moves both the throughput and float32 rounding of XLA:CPU's code."""
+    try:
+        text = open("/proc/cpuinfo").read()
+    except OSError:
+        return None
+    fields: dict[str, str] = {}
+    for line in text.splitlines():
+        if not line.strip():
+            break  # the first processor's block
+        name, _, value = line.partition(":")
+        fields[name.strip()] = value.strip()
+    flags = set(fields.get("flags", "").split())
+    isa = next((f for f in ("avx512f", "avx2", "avx", "sse4_2") if f in flags), "baseline")
+    family, model = fields.get("cpu family", "?"), fields.get("model", "?")
+    return f"{fields.get('model name', '?')}, family {family} model {model}, {isa}"
 
 
 def load_average() -> float | None:
@@ -72,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
                                     num_seeds=args.num_seeds, devices=args.devices, repeats=args.repeats)
     else:
         res = benchmark.bench_all()
-    res.update(cpus=os.cpu_count(), load_before=load_before, load_after=load_average())
+    res.update(cpu=cpu_description(), cpus=os.cpu_count(), load_before=load_before, load_after=load_average())
     if args.json:
         print(json.dumps(res))
     else:

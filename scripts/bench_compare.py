@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from quadjax.bench import cpu_description
+
 REPO = Path(__file__).resolve().parents[1]
 KEYS = ("sim_steps_per_s", "agent_steps_per_s", "train_agent_steps_per_s")
 
@@ -93,7 +95,8 @@ def main() -> None:
             subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=REPO, capture_output=True)
     result = {"base": a.base, "head": subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
                                                     text=True).stdout.strip(),
-              "rounds": a.rounds, "device": runs["head"][-1]["device"] if runs["head"] else "1 x cpu", "runs": runs}
+              "rounds": a.rounds, "device": runs["head"][-1]["device"] if runs["head"] else "1 x cpu",
+              "cpu": cpu_description(), "runs": runs}
     for k in KEYS if a.rounds else ():
         b, h = (statistics.median(x[k] for x in runs[name]) for name in ("base", "head"))
         result[k] = {"base": b, "head": h, "ratio": h / b}

@@ -16,6 +16,7 @@ def test_bench_sim_prints_one_json_object(capsys):
     assert result["sim_steps_per_s"] == pytest.approx(10 * result["agent_steps_per_s"])
     assert result["sim_steps_per_s"] > 0 and result["device"].startswith("1 x ")
     assert result["cpus"] >= 1 and result["load_before"] >= 0.0 and result["load_after"] >= 0.0
+    assert result["cpu"] is None or result["cpu"].endswith(("avx512f", "avx2", "avx", "sse4_2", "baseline"))
 
 
 @pytest.mark.parametrize(
