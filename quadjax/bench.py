@@ -17,6 +17,7 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
 
 
 def cpu_description() -> str | None:
@@ -25,7 +26,7 @@ def cpu_description() -> str | None:
     Two machines of one kind can carry different CPUs (session 24 found an AVX2-only EPYC where earlier sessions'
     rounding differed), and the vector ISA moves both the throughput and float32 rounding of XLA:CPU's code."""
     try:
-        text = open("/proc/cpuinfo").read()
+        text = Path("/proc/cpuinfo").read_text()
     except OSError:
         return None
     fields: dict[str, str] = {}

@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from quadjax.bench import cpu_description
+from quadjax.bench import cpu_description, load_average
 
 REPO = Path(__file__).resolve().parents[1]
 KEYS = ("sim_steps_per_s", "agent_steps_per_s", "train_agent_steps_per_s")
@@ -77,10 +77,10 @@ def main() -> None:
             runs: dict[str, list[dict]] = {"base": [], "head": []}
             for r in range(a.rounds):
                 for name, tree in sides.items():
-                    load = os.getloadavg()[0]  # the base's own benchmark may predate the load fields
-                    runs[name].append({**bench_all(tree), "load_before": round(load, 2)})
+                    load = load_average()  # here, not from the result: the base's benchmark may predate it
+                    runs[name].append({**bench_all(tree), "load_before": load})
                     print(f"round {r + 1} {name}: " + ", ".join(f"{k} {runs[name][-1][k]:,.0f}" for k in KEYS)
-                          + f" (load average before {load:.2f})", flush=True)
+                          + f" (load average before {load})", flush=True)
             startup, startups = {}, {"base": [], "head": []}
             if not a.no_startup:
                 for name, tree in sides.items():
