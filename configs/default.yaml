@@ -1,16 +1,17 @@
 # What `python train.py` runs with no arguments: the recipe of the policy shipped in quadjax/policies/default
-# (issue 11, session 15: configs/spherical_dagger_half.yaml, training seed 1). The thesis's further-work action
-# (a 3-D waypoint around the quadcopter, thesis 5.2, `quadjax/spherical.py`) with a progress reward, trained by
-# configs/best.yaml's PPO recipe plus distillation from the privileged planner (quadjax/planner.py, bc_teacher:
-# full; its plan labelled through the action's `toward`) on states the policy itself visits (DAgger labelling
-# inside the compiled PPO program, with DAgger's aggregated label buffer), the distillation weight annealed from
-# 2 to 0 over the first half of the run: PPO alone finishes it. Training mixture: random, wall, cup and
-# small-sphere clutter worlds. The actor sees only the LiDAR image and the navigation vector. 13 M agent steps
-# (130 M simulation steps, 2x the thesis's 65 M): 28 min on the 2-core development machine while another
-# training shared it (RESULTS.md, session 15). The previous default (the offset action, shipped as
-# quadjax/policies/offset) is configs/dagger_clutter_13m.yaml; the thesis's own configuration configs/thesis.yaml.
+# (training seed 1; RESULTS.md "The shipped default policy").
+#
+# The spherical waypoint action (thesis section 5.2: a 3-D waypoint around the quadcopter) with a progress
+# reward, trained by PPO plus distillation from the privileged planner (bc_teacher: full, its plan labelled
+# through the action's `toward`) on states the policy itself visits (DAgger labelling inside the compiled PPO
+# program, with an aggregated label buffer). The distillation weight is annealed from 2 to 0 over the first half
+# of the run; PPO alone finishes it. Training mixture: the thesis's random worlds plus wall, cup and small-sphere
+# clutter worlds. The actor sees only the LiDAR image and the navigation vector.
+# 13 M agent steps (130 M simulation steps, 2x the thesis's 65 M).
+# Variants: configs/spherical_dagger_anchored.yaml (teacher kept to the end), configs/spherical_ppo.yaml (no
+# teacher), configs/offset_dagger.yaml (the thesis's offset action), configs/thesis.yaml (the thesis's own run).
 seed: 1
-total_steps: 13_000_000   # agent steps: the goal's budget (2x the thesis's 6.5 M; 130 M simulation steps)
+total_steps: 13_000_000   # agent steps (2x the thesis's 6.5 M; 130 M simulation steps)
 scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
   action: spherical

@@ -1,10 +1,10 @@
-# Issue 12: the spherical waypoint action (quadjax.spherical, thesis 5.2) trained by PPO alone: configs/best.yaml
-# (the PPO-only recipe; the planner's labels are offsets, so no distillation) at the goal's 13 M agent steps with
-# the action and the progress reward it needs. progress_per_m 50: cruising at ~1.5 m/s gains 0.015 m per
-# simulation step, +0.75, more than the path-following term's best (+0.5 at d <= 0.1 m), so hovering on the path
-# (which r_pf alone rewards) does not pay.
+# The spherical waypoint action (thesis section 5.2) trained by PPO alone: configs/offset_ppo.yaml's recipe at
+# 13 M agent steps with `action: spherical` and the progress reward the action needs. No teacher.
+# progress_per_m 50: cruising at ~1.5 m/s gains 0.015 m per simulation step, +0.75, more than the
+# path-following term's best (+0.5 at d <= 0.1 m), so hovering on the path (which r_pf alone rewards) does not pay.
+# Ablation row of RESULTS.md "Training recipes".
 seed: 1
-total_steps: 13_000_000   # agent steps: the goal's budget
+total_steps: 13_000_000   # agent steps (130 M simulation steps)
 scenario: {train: 0.4, train_walls: 0.2, beginner: 0.15, intermediate: 0.1, proficient: 0.05, expert: 0.1}
 env_overrides:
   action: spherical

@@ -3,7 +3,7 @@
     python examples/robustness_sweep.py                       # the shipped policy, LiDAR noise 0-1.5 m
     python examples/robustness_sweep.py --field wind_mps --levels 0,1,2,3 --episodes 64
 
-The perturbations of `quadjax.perturb` are *values* of the environment params, so a sweep is `jax.vmap` over
+The perturbations of `quadjax.worlds.perturb` are *values* of the environment params, so a sweep is `jax.vmap` over
 params: every level runs in the same compiled episode loop, side by side.
 """
 
@@ -15,8 +15,8 @@ import jax
 import jax.numpy as jnp
 
 import quadjax.env as qenv
-from quadjax.evaluation import make_episode_runner
-from quadjax.policy import load_policy_fn
+from quadjax.evaluation.episodes import make_episode_runner
+from quadjax.policies import load_policy_fn
 
 
 def sweep(field: str, levels, scenario="intermediate", policy=None, episodes: int = 32, seed: int = 0,
@@ -38,7 +38,7 @@ def sweep(field: str, levels, scenario="intermediate", policy=None, episodes: in
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--field", default="lidar_noise_m", help="a range field of quadjax.perturb.Perturbations")
+    p.add_argument("--field", default="lidar_noise_m", help="a range field of quadjax.worlds.perturb.Perturbations")
     p.add_argument("--levels", default="0,0.5,1,1.5")
     p.add_argument("--scenario", default="intermediate")
     p.add_argument("--policy", default=None)

@@ -1,7 +1,7 @@
 """The project's error for bad input: `ConfigError`, raised before anything is traced or compiled.
 
-Its own module so that low-level modules (`quadjax.devices`) can raise it without importing the training config
-(`quadjax.config` re-exports it, where it is usually caught).
+Its own module so that low-level modules (`quadjax.runtime.devices`) can raise it without importing the training config
+(`quadjax.training.config` re-exports it, where it is usually caught).
 """
 
 from __future__ import annotations

@@ -1,13 +1,13 @@
 """Before / after throughput in one run on one machine (issue 14): ``python -m quadjax.bench all --json`` of an
 earlier commit and of the working tree, alternately, and train.py's time to its first update on a warm cache.
 
-    python scripts/bench_compare.py --base REV [--rounds 2] [--json results/issue14/compare.json] [--no-startup]
+    python scripts/bench_compare.py --base REV [--rounds 2] [--json compare.json] [--no-startup]
         [--startup-rounds 1]
 
 The base revision is checked out into a temporary git worktree (removed afterwards) and run with this
 checkout's virtual environment, so both sides use the same packages. Rounds alternate base / head, so that a
 machine whose load drifts treats both alike; each figure is the median over rounds (each round's own figures
-are medians of repeats after a warm-up, `quadjax.benchmark`). The start-up time is the wall time from
+are medians of repeats after a warm-up, `quadjax.bench.measure`). The start-up time is the wall time from
 launching ``python train.py`` (default config, a fresh run directory) to its "setup took" line: once per side to
 fill its cache, then ``--startup-rounds`` times per side alternately on the warm cache (median reported); each
 run is stopped there (SIGINT). ``--rounds 0`` times only the start-up.

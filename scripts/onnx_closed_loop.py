@@ -2,12 +2,12 @@
 
 1. Exports the policy (``--policy``, default the shipped one) to ONNX and to NumPy.
 2. Flies ``--episodes`` episodes per world with onnxruntime in a host loop over the simulator
-   (`quadjax.export.fly_host_policy`: one inference per agent step, 0.1 s of simulated time), and the same
+   (`quadjax.export.writer.fly_host_policy`: one inference per agent step, 0.1 s of simulated time), and the same
    episodes with the JAX policy, and compares outcomes, episode lengths and final positions.
 3. Measures the inference latency of one observation (batch 1, what the flight computer runs every 0.1 s):
    onnxruntime (one intra-op thread and the default), the NumPy reference, median and 99th percentile.
 
-    python scripts/onnx_closed_loop.py --json results/issue15/closed_loop.json
+    python scripts/onnx_closed_loop.py --json closed_loop.json
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ import numpy as np
 import onnxruntime as ort
 
 import quadjax.env as qenv
-from quadjax import export as qexport
-from quadjax.checkpoint import load_policy
-from quadjax.policy import DEFAULT_POLICY
-from quadjax.ppo import make_policy_apply
+from quadjax.export import writer as qexport
+from quadjax.training.checkpoint import load_policy
+from quadjax.policies import DEFAULT_POLICY
+from quadjax.training.ppo import make_policy_apply
 
 
 def latency(fn, repeats: int) -> dict:

@@ -19,8 +19,8 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from quadjax import path as qpath  # noqa: E402
-from quadjax import scenarios as qscen  # noqa: E402
+from quadjax.sim import path as qpath  # noqa: E402
+from quadjax.worlds import scenarios as qscen  # noqa: E402
 
 
 def main() -> None:

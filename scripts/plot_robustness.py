@@ -14,7 +14,7 @@ import argparse
 import json
 from pathlib import Path
 
-from quadjax.robustness import plot
+from quadjax.evaluation.robustness import plot
 
 
 def main() -> None:

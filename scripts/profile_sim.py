@@ -1,8 +1,8 @@
 """Where one simulator step's time goes (issue 14; docs/performance.md "Session 17").
 
-    python scripts/profile_sim.py --json results/issue14/profile_sim.json [--num-envs 512] [--scenario expert]
+    python scripts/profile_sim.py --json profile_sim.json [--num-envs 512] [--scenario expert]
 
-Decomposition by ablation: `quadjax.benchmark.bench_sim` (zero action, no reset, 100 agent steps of 10
+Decomposition by ablation: `quadjax.bench.measure.bench_sim` (zero action, no reset, 100 agent steps of 10
 sub-steps) is timed as it is, and again with one part replaced by a trivial stand-in of the same shapes
 (patched into the module the step calls it from, before tracing): the followed path's closest-point search,
 the original path's closest-point search, the controller, the RK4 step, the LiDAR scan. Full minus ablated
@@ -19,9 +19,9 @@ import statistics
 
 import jax.numpy as jnp
 
-from quadjax import benchmark
+from quadjax.bench import measure as benchmark
 from quadjax import env as qenv
-from quadjax import path as qpath
+from quadjax.sim import path as qpath
 
 
 @contextlib.contextmanager

@@ -1,19 +1,19 @@
 """Where one PPO update of the default config spends its time (issue 14; docs/performance.md).
 
-    python scripts/profile_training.py --json results/issue14/profile.json   [--config C]
+    python scripts/profile_training.py --json profile.json   [--config C]
 
 Decomposition by compiled variants of the real program, each timed after its warm-up (medians of
 ``--repeats``):
 
-* the whole update (`quadjax.benchmark.bench_train`, the default config: 64 envs x 256 steps, 4 epochs of 8
+* the whole update (`quadjax.bench.measure.bench_train`, the default config: 64 envs x 256 steps, 4 epochs of 8
   minibatches, 512 planner labels, the label ring);
 * the same update with 1 epoch: (T_4 - T_1) / 3 is one epoch of minibatch gradient steps, T_1 minus that
   is the rollout (env, policy forward, teacher labels, value of the last observation) plus GAE;
 * the same update without distillation (``bc_coef = bc_coef_final = 0``: no teacher labels, no distillation
   term, no ring): T_4 - T_nobc is what distillation costs;
-* the environment alone on the training mixture (`quadjax.benchmark.bench_env`, random actions, auto-reset)
+* the environment alone on the training mixture (`quadjax.bench.measure.bench_env`, random actions, auto-reset)
   and the simulator alone (`bench_sim`, zero action, no reset), 256 agent steps of 64 envs;
-* the LiDAR scan alone (`quadjax.lidar.scan` of 64 envs, 256 times) and the policy's forward pass alone
+* the LiDAR scan alone (`quadjax.sim.lidar.scan` of 64 envs, 256 times) and the policy's forward pass alone
   (64 observations, 256 times).
 
 Every figure is seconds per update (16,384 agent steps). The parts overlap (the env contains the LiDAR), so
@@ -31,9 +31,11 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from quadjax import benchmark, ppo
-from quadjax import lidar as qlidar
-from quadjax.config import default_config_path, load_yaml
+from quadjax.bench import measure as benchmark
+
+from quadjax.training import ppo
+from quadjax.sim import lidar as qlidar
+from quadjax.training.config import default_config_path, load_yaml
 
 
 def _median_s(fn, arg, repeats: int) -> float:

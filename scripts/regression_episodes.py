@@ -24,8 +24,8 @@ KEYS = ("success", "collision", "progression", "ape_m", "episode_return", "sim_s
 
 def outcomes() -> dict:
     import quadjax.env as qenv
-    from quadjax.evaluation import make_episode_runner
-    from quadjax.policy import load_policy_fn
+    from quadjax.evaluation.episodes import make_episode_runner
+    from quadjax.policies import load_policy_fn
 
     out = {}
     for name, scenario, policy_arg, episodes, seed in CASES:

@@ -27,7 +27,7 @@ import tempfile
 import jax
 
 import quadjax.env as qenv
-from quadjax.config import default_config_path, load_yaml
+from quadjax.training.config import default_config_path, load_yaml
 
 
 def _default_mixture():

@@ -16,8 +16,10 @@ import time
 import jax
 from trace_fusions import traced_thunks  # scripts/, beside this file
 
-from quadjax import ppo, scaling
-from quadjax.config import default_config_path, load_yaml
+from quadjax.training import ppo
+
+from quadjax.training import scaling
+from quadjax.training.config import default_config_path, load_yaml
 
 
 def main() -> None:

@@ -35,7 +35,7 @@ jax.config.update("jax_compilation_cache_dir", os.environ.get("QUADJAX_JAX_CACHE
 jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
-from quadjax.params import ControllerGains, QuadParams  # noqa: E402
+from quadjax.sim.params import ControllerGains, QuadParams  # noqa: E402
 
 
 def slow_enabled(config: pytest.Config) -> bool:

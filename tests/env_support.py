@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 
 from quadjax import env as qenv
-from quadjax import scenarios as qscen
+from quadjax.worlds import scenarios as qscen
 
 CAPACITY = qscen.LARGE_OBSTACLE_CAPACITY
 NUM_ENVS = 16

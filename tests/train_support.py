@@ -1,4 +1,4 @@
-"""train.py (the command line of `quadjax.training`) loaded once as a module for the tests that call its `main`."""
+"""train.py (the command line of `quadjax.training.run`) loaded once as a module for the tests that call its `main`."""
 
 from __future__ import annotations
 

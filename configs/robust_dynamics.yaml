@@ -1,0 +1,45 @@
+# configs/default.yaml with every training episode drawing a mean wind of 0-2 m/s (random horizontal direction)
+# with gusts of 0-1 m/s, and mass, inertia, drag and thrust limits each within +-20 % of nominal (the robustness
+# suite's level 2; the controller keeps the nominal model). The teacher plans as in a nominal world (its labels
+# are annealed away by half-time). Row of RESULTS.md "Robustness": the policy does not learn to compensate what
+# the controller cannot (most episodes time out).
+seed: 1
+total_steps: 13_000_000   # agent steps (2x the thesis's 6.5 M; 130 M simulation steps)
+scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
+env_overrides:
+  action: spherical
+  reward: {r_collision: -10000, progress_per_m: 50.0}
+  perturb:
+    wind_mps: [0.0, 2.0]             # mean wind speed [m/s], random horizontal direction, drawn per episode
+    gust_mps: [0.0, 1.0]             # gusts (Ornstein-Uhlenbeck, tau 2 s): stationary sigma per axis [m/s]
+    mass_scale: [0.8, 1.2]           # true / nominal, drawn per episode (the controller keeps the nominal model)
+    inertia_scale: [0.8, 1.2]
+    drag_scale: [0.8, 1.2]
+    thrust_scale: [0.8, 1.2]
+num_envs: 64
+num_steps: 256
+num_epochs: 4
+num_minibatches: 8
+learning_rate: 5.0e-4
+lr_schedule: linear
+gamma: 0.995
+gae_lambda: 0.95
+clip_eps: 0.2
+vf_coef: 0.5
+ent_coef: 0.001
+max_grad_norm: 0.5
+reward_scale: 0.01
+obs_norm: nav
+share_encoder: false
+log_std_init: -0.5
+checkpoint_every: 50
+eval_every: 100
+eval_episodes: 16
+bc_coef: 2.0              # distillation weight at the start ...
+bc_coef_final: 0.0        # ... annealed linearly to 0 ...
+bc_anneal_fraction: 0.5   # ... over the first half of the run: PPO alone for the second
+bc_labels: 512            # planner labels per update (of 16,384 samples), 2 envs per rollout step
+bc_label_floor: 0.1       # envs are picked with probability ~ 0.1 + their max LiDAR closeness
+bc_teacher: full          # the evaluation planner as the teacher
+bc_buffer: 32768          # labelled samples kept from earlier updates (64 updates of 512)
+bc_buffer_batch: 512      # of them in every minibatch's distillation term

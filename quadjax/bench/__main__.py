@@ -1,0 +1,5 @@
+import sys
+
+from quadjax.bench import main
+
+sys.exit(main())

@@ -1,0 +1,5 @@
+import sys
+
+from quadjax.export.writer import main
+
+sys.exit(main())

@@ -1,0 +1,85 @@
+"""Policies for evaluation: the controller alone, trained checkpoints, and the policy shipped in the package.
+
+Also holds the thesis's reported numbers (Tables 4.1-4.3) to print beside ours.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from quadjax.agents.planner import TEACHERS
+from quadjax.evaluation.episodes import PolicyFn, zero_policy
+
+PACKAGE_POLICY_DIR = Path(__file__).resolve().parent
+DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
+#: Policies shipped in the package, by ``--policy`` name: "spherical", the default (issue 11's session-15 student in
+#: the spherical waypoint action, `configs/default.yaml` = `configs/spherical_dagger_half.yaml`, seed 1), and
+#: "offset", the default of sessions 9-14 in the thesis's waypoint-offset action (`configs/dagger_clutter_13m.yaml`,
+#: seed 2; RESULTS.md).
+PACKAGED_POLICIES = {"spherical": DEFAULT_POLICY, "offset": PACKAGE_POLICY_DIR / "offset"}
+
+# Thesis Table 4.1 (controller), 4.2 (standard) and 4.3 (unseen); rates as fractions, None = not reported.
+THESIS_RESULTS: dict[str, dict[str, float | None]] = {
+    "beginner-on-path": {"success": 1.00, "progression": 1.00, "ape_m": 0.05},
+    "beginner-off-path": {"success": 1.00, "progression": 1.00, "ape_m": 0.18},
+    "beginner": {"success": 0.91, "collision": None, "progression": 0.94, "ape_m": 3.05},
+    "intermediate": {"success": 0.72, "collision": 0.18, "progression": 0.83, "ape_m": 3.57},
+    "proficient": {"success": 0.44, "collision": 0.44, "progression": 0.66, "ape_m": 3.03},
+    "expert": {"success": 0.31, "collision": 0.57, "progression": 0.59, "ape_m": 3.70},
+    "helix": {"success": 1.00, "collision": 0.00, "progression": 1.00, "ape_m": 6.81},
+    "dead_end": {"success": 0.20, "collision": 0.80, "progression": 0.55, "ape_m": 4.30},
+    "vertical": {"success": 0.88, "collision": 0.00, "progression": 0.88, "ape_m": 4.82},
+    "horizontal": {"success": 1.00, "collision": 0.00, "progression": 1.00, "ape_m": 4.40},
+}
+
+
+#: ``--policy`` names that are not files: the baselines, the privileged upper bound ("planner", the "full"
+#: teacher) and ``planner-<preset>`` for the other distillation teachers of `quadjax.agents.planner.TEACHERS`.
+PLANNER_PRESETS = {f"planner-{name}": name for name in TEACHERS if name != "full"}
+NAMED_POLICIES = ("zero", "controller", "reactive", "planner", *PLANNER_PRESETS, "default", *PACKAGED_POLICIES)
+
+
+def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
+    """Resolve ``--policy``: None (shipped default), 'zero'/'controller', 'reactive' (LiDAR heuristic,
+    `quadjax.agents.reactive`), 'planner' (privileged, `quadjax.agents.planner`), a name of
+    `PACKAGED_POLICIES` (another policy
+    shipped in the package), a run directory or a checkpoint; 'default' names the shipped default (as for
+    ``python -m quadjax.export default``)."""
+    if spec == "default" and not Path(spec).exists():  # a local directory of that name wins
+        spec = None
+    if spec in ("zero", "controller"):
+        return "controller (zero action)", zero_policy
+    if spec == "reactive":
+        from quadjax.agents.reactive import reactive_policy
+
+        return "reactive (LiDAR potential field)", reactive_policy
+    if spec == "planner":
+        from quadjax.agents.planner import make_planner_policy
+
+        return "planner (privileged, knows the spheres)", make_planner_policy()
+    if spec in PLANNER_PRESETS:
+        from quadjax.agents.planner import make_planner_policy
+
+        preset = PLANNER_PRESETS[spec]
+        what = "only the spheres the scan hits" if preset == "visible" else f"teacher preset {preset!r}"
+        return f"planner (privileged, {what})", make_planner_policy(TEACHERS[preset])
+    packaged = spec in PACKAGED_POLICIES and not Path(spec).exists()  # a local directory of that name wins
+    path = DEFAULT_POLICY if spec is None else (PACKAGED_POLICIES[spec] if packaged else Path(spec))
+    if not path.exists():
+        if spec is None:
+            raise FileNotFoundError(
+                f"no policy is shipped at {path}; pass --policy RUN_DIR|CHECKPOINT|zero"
+            )
+        raise FileNotFoundError(
+            f"--policy {spec}: no such run directory or checkpoint (or one of {', '.join(NAMED_POLICIES)})"
+        )
+    from quadjax.training.checkpoint import load_policy
+
+    loaded = load_policy(path)
+    name = "shipped default" if spec is None else (f"shipped {spec}" if packaged else str(spec))
+    fn = loaded.deterministic_policy_fn()
+    # What the policy observes beyond the thesis's scan (its LiDAR history): every evaluation env needs it.
+    from quadjax.env.core import observation_options
+
+    fn.env_options = observation_options(loaded.config.env_overrides)  # type: ignore[attr-defined]
+    return name, fn

@@ -1,0 +1,516 @@
+"""Typed training configuration: `TrainConfig`, YAML files and command-line overrides.
+
+Defaults are the thesis's (Table 3.3, section 3.3.3, ERRATA "Training budget"), except where a field notes
+otherwise. Every value is checked on the host by `TrainConfig.validate()` -- unknown fields, wrong types and
+out-of-range values raise `ConfigError` naming each offending field -- before anything is traced or compiled.
+
+Budgets count *agent* steps (one action = 10 simulation steps): the thesis's 65,000,000 simulation steps are
+``total_steps: 6_500_000``.
+
+Command line (see `parse_train_args`): every field is a flag with dashes (``--num-envs 64``,
+``--learning-rate 3e-4``, ``--actor-hidden 256,128``, ``--scenario expert`` or
+``--scenario "{beginner: 1, expert: 3}"``, ``--env-overrides "{max_sim_steps: 3000}"``), applied on top of
+``--config FILE`` (default ``configs/default.yaml`` when present), plus ``--out RUN_DIR`` and
+``--resume RUN_DIR``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import math
+import typing
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import yaml
+
+from quadjax import registry
+from quadjax.errors import ConfigError
+
+if TYPE_CHECKING:
+    from quadjax.env.options import EnvConfig
+
+Scenario = str | dict[str, float]
+#: ``--logger``: metrics.jsonl only, or TensorBoard event files beside it (`quadjax.training.tensorboard`).
+LOGGERS = ("jsonl", "tensorboard")
+
+LR_SCHEDULES = ("constant", "linear")
+OBS_NORM_MODES = ("none", "nav", "all")
+
+#: Fields that may differ between a run and its resumption (they do not change the computation).
+RUN_CONTROL_FIELDS = ("total_steps", "updates_per_chunk", "checkpoint_every", "eval_every", "eval_episodes")
+
+
+def _env_config_class() -> type:
+    from quadjax.env.options import EnvConfig  # imports the env (JAX): only once a config is built
+
+    return EnvConfig
+
+
+def _env_config(value: Any) -> EnvConfig:
+    """``value`` (None, a mapping or an `EnvConfig`) as a checked `quadjax.env.options.EnvConfig`."""
+    cls = _env_config_class()
+    return value if isinstance(value, cls) else cls.from_mapping(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """Everything that defines a training run. Frozen and hashable (tuples, no lists)."""
+
+    # --- run ---------------------------------------------------------------------------------------------
+    seed: int = 0
+    total_steps: int = 6_500_000  # agent steps (thesis: 65 M simulation steps)
+
+    # --- environment -------------------------------------------------------------------------------------
+    scenario: Scenario = "train"  # a scenario name, or {name: weight} for a mixture of scenarios
+    # environment options (`quadjax.env.options.EnvConfig`, typed; YAML: a mapping of EnvParams fields, e.g.
+    # {action: spherical, reward: {progress_per_m: 50}}); a mapping given here is checked and converted
+    env_overrides: EnvConfig = dataclasses.field(default_factory=lambda: _env_config({}))
+    num_envs: int = 8  # N_A, parallel actors
+
+    # --- PPO (Table 3.3, ERRATA) -------------------------------------------------------------------------
+    num_steps: int = 1024  # T, rollout steps per env per update
+    num_epochs: int = 4  # K
+    num_minibatches: int = 4  # N_MB
+    learning_rate: float = 2.5e-4  # mu
+    lr_schedule: str = "constant"  # SB3 default; "linear" anneals to 0 over the run
+    adam_eps: float = 1e-5  # SB3's Adam epsilon for PPO
+    gamma: float = 0.99
+    gae_lambda: float = 0.95  # lambda_PPO
+    clip_eps: float = 0.2  # epsilon
+    clip_value_loss: bool = False  # SB3 default: no value clipping
+    value_clip_eps: float = 0.2  # used only with clip_value_loss
+    vf_coef: float = 0.5  # c_vf
+    ent_coef: float = 0.001  # c_ent
+    max_grad_norm: float = 0.5  # SB3 default (global-norm clipping)
+    normalize_advantages: bool = True  # per minibatch, as SB3
+    reward_scale: float = 1.0  # rewards are multiplied by this before GAE (not in the thesis)
+
+    # --- distillation from the privileged planner (quadjax.agents.planner; not in the thesis) -------------------
+    bc_coef: float = 0.0  # weight of the behaviour-cloning term at the start (0 and bc_coef_final 0: off)
+    bc_coef_final: float = 0.0  # ... annealed linearly to this
+    bc_anneal_fraction: float = 1.0  # over this fraction of the updates
+    bc_labels: int = 2048  # rollout samples labelled by the teacher per update (random, at visited states)
+    bc_label_floor: float = 0.1  # envs are labelled with probability ~ bc_label_floor + max LiDAR closeness
+    bc_buffer: int = 0  # DAgger's aggregated dataset: labelled samples kept from earlier updates (0: off)
+    bc_buffer_batch: int = 256  # samples of that buffer added to every minibatch's distillation term
+    bc_hard_weight: float = 0.0  # hard-example weight beta: sample i counts 1 + beta e_i / e_mean (0: plain mean)
+    bc_teacher: str = "local"  # planner preset of the teacher: a quadjax.agents.planner.TEACHERS key
+    # Multiple-choice distillation: the teacher labels each sample with its acceptable detours, one per quadrant
+    # (quadjax.agents.planner.plan_corner_actions; needs a teacher with corner_tolerance_m > 0, e.g. "quadrant"),
+    # and the
+    # student is regressed on the nearest (quadjax.training.losses.distillation_sums). False: the one plan, plain MSE.
+    bc_candidates: bool = False
+
+    # --- observation normalisation (not in the thesis; statistics live in the train state/checkpoint) ---
+    obs_norm: str = "nav"  # "none", "nav" (navigation values only) or "all" (also the LiDAR image)
+    obs_clip: float = 10.0  # normalised values are clipped to [-obs_clip, obs_clip]
+
+    # --- network (thesis 3.3.3, Table 3.5, ERRATA) -------------------------------------------------------
+    encoder: str = "cnn"  # LiDAR encoder by name (quadjax.registry.ENCODERS): "cnn" (thesis), "pointnet" (5.2)
+    encoder_options: dict[str, Any] = dataclasses.field(default_factory=dict)  # the encoder's own fields
+    conv_features: tuple[int, ...] = (1,)  # output channels per conv layer
+    conv_kernel: int = 5
+    conv_stride: int = 2
+    wrap_elevation: bool = True  # circular padding also across rows (PyTorch "circular")
+    encoder_features: int = 32  # Linear(64 -> 32) + ReLU after the conv; 0 = none
+    share_encoder: bool = True  # SB3 default: actor and critic share the LiDAR features
+    actor_hidden: tuple[int, ...] = (128, 64, 32)
+    critic_hidden: tuple[int, ...] = (128, 64, 32)
+    activation: str = "tanh"
+    log_std_init: float = 0.0
+
+    # --- train.py ----------------------------------------------------------------------------------------
+    updates_per_chunk: int = 1  # updates per compiled call between progress/log/checkpoint points
+    checkpoint_every: int = 10  # updates between checkpoints (0: only at the end and on Ctrl-C)
+    eval_every: int = 0  # updates between deterministic-policy evaluations (0: never)
+    eval_episodes: int = 16  # episodes per evaluation, in the training scenario(s)
+
+    # ------------------------------------------------------------------------------------------------------
+    @property
+    def batch_size(self) -> int:
+        """Agent steps per update, num_envs * num_steps."""
+        return self.num_envs * self.num_steps
+
+    @property
+    def minibatch_size(self) -> int:
+        return self.batch_size // self.num_minibatches
+
+    @property
+    def bc_envs_per_step(self) -> int:
+        """Envs labelled by the teacher at each rollout step: ceil(bc_labels / num_steps), at most num_envs."""
+        return min(-(-self.bc_labels // self.num_steps), self.num_envs)
+
+    @property
+    def num_updates(self) -> int:
+        """PPO updates in the run: total_steps // batch_size (the budget is rounded down)."""
+        return self.total_steps // self.batch_size
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.env_overrides, _env_config_class()):
+            try:
+                object.__setattr__(self, "env_overrides", _env_config(self.env_overrides))
+            except (TypeError, ValueError) as err:
+                raise ConfigError(f"env_overrides: {err}") from None
+
+    def replace(self, **changes: Any) -> TrainConfig:
+        """A copy with ``changes`` applied, coerced and validated."""
+        return from_dict({**to_dict(self), **changes})
+
+    def validate(self) -> TrainConfig:
+        """Check every field; raise `ConfigError` listing all problems. Returns self."""
+        problems: list[str] = []
+
+        def need(ok: bool, name: str, message: str) -> None:
+            if not ok:
+                problems.append(f"{name} = {getattr(self, name)!r}: {message}")
+
+        need(0 <= self.seed < 10_000, "seed", "must be in [0, 10000) (evaluation seeds start at 10000)")
+        for name in ("num_envs", "num_steps", "num_epochs", "num_minibatches", "updates_per_chunk"):
+            need(getattr(self, name) >= 1, name, "must be >= 1")
+        need(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0 (0: only at the end)")
+        need(self.eval_every >= 0, "eval_every", "must be >= 0 (0: no evaluation during training)")
+        need(1 <= self.eval_episodes <= 4096, "eval_episodes", "must be in [1, 4096]")
+        if self.num_envs >= 1 and self.num_steps >= 1:
+            need(
+                self.total_steps >= self.batch_size,
+                "total_steps",
+                f"must be >= num_envs * num_steps = {self.batch_size} (one update)",
+            )
+            if self.num_minibatches >= 1:
+                need(
+                    self.batch_size % self.num_minibatches == 0,
+                    "num_minibatches",
+                    f"must divide num_envs * num_steps = {self.batch_size}",
+                )
+        need(0.0 <= self.bc_coef <= 1000.0, "bc_coef", "must be in [0, 1000]")
+        need(0.0 <= self.bc_coef_final <= 1000.0, "bc_coef_final", "must be in [0, 1000]")
+        need(0.0 < self.bc_anneal_fraction <= 1.0, "bc_anneal_fraction", "must be in (0, 1]")
+        need(1 <= self.bc_labels <= 1_000_000, "bc_labels", "must be in [1, 1000000]")
+        need(0.0 < self.bc_label_floor <= 1000.0, "bc_label_floor", "must be in (0, 1000]")
+        if self.num_steps >= 1 and self.num_envs >= 1:
+            per_update = self.bc_envs_per_step * self.num_steps
+            need(self.bc_buffer == 0 or per_update <= self.bc_buffer <= 10_000_000, "bc_buffer",
+                 f"must be 0 (off) or in [{per_update}, 10000000]: at least the labels of one update "
+                 f"(ceil(bc_labels / num_steps) * num_steps)")
+        need(1 <= self.bc_buffer_batch <= 1_000_000, "bc_buffer_batch", "must be in [1, 1000000]")
+        need(0.0 <= self.bc_hard_weight <= 100.0, "bc_hard_weight", "must be in [0, 100]")
+        from quadjax.agents.planner import TEACHERS  # the one list of teacher presets
+
+        need(self.bc_teacher in TEACHERS, "bc_teacher", f"must be one of {tuple(TEACHERS)}")
+        if self.bc_candidates:
+            need(TEACHERS[self.bc_teacher].has_corner_set, "bc_candidates",
+                 "needs a quadrant teacher (bc_teacher with corner_tolerance_m > 0, the bottleneck objective and "
+                 f"no escape), e.g. 'quadrant'; bc_teacher is {self.bc_teacher!r}")
+        action = self.env_overrides.get("action", "offset")
+        if (self.bc_coef > 0.0 or self.bc_coef_final > 0.0) and action in registry.ACTIONS:
+            need(hasattr(registry.resolve(registry.ACTIONS, action, "action"), "toward"), "bc_coef",
+                 f"must be 0 (with bc_coef_final) with env_overrides.action = {action!r}: the planner labels an "
+                 "action kind through its `toward` (the action toward a displaced lookahead point), which this "
+                 "kind does not define")
+        need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")
+        need(self.lr_schedule in LR_SCHEDULES, "lr_schedule", f"must be one of {LR_SCHEDULES}")
+        need(0.0 < self.adam_eps <= 1.0, "adam_eps", "must be in (0, 1]")
+        need(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
+        need(0.0 <= self.gae_lambda <= 1.0, "gae_lambda", "must be in [0, 1]")
+        need(0.0 < self.clip_eps < 1.0, "clip_eps", "must be in (0, 1)")
+        need(self.value_clip_eps > 0.0, "value_clip_eps", "must be > 0")
+        need(self.vf_coef >= 0.0, "vf_coef", "must be >= 0")
+        need(self.ent_coef >= 0.0, "ent_coef", "must be >= 0")
+        need(self.max_grad_norm > 0.0, "max_grad_norm", "must be > 0")
+        need(self.reward_scale > 0.0, "reward_scale", "must be > 0")
+        need(self.obs_norm in OBS_NORM_MODES, "obs_norm", f"must be one of {OBS_NORM_MODES}")
+        need(self.obs_clip > 0.0, "obs_clip", "must be > 0")
+        need(
+            len(self.conv_features) >= 1 and all(c >= 1 for c in self.conv_features),
+            "conv_features",
+            "needs at least one layer, each with >= 1 channel",
+        )
+        need(self.conv_kernel >= 1 and self.conv_kernel % 2 == 1, "conv_kernel", "must be odd and >= 1")
+        need(1 <= self.conv_stride <= 15, "conv_stride", "must be in [1, 15]")
+        need(self.encoder_features >= 0, "encoder_features", "must be >= 0 (0: no dense layer)")
+        need(self.encoder in registry.ENCODERS, "encoder", f"must be one of {tuple(registry.ENCODERS)}")
+        if self.encoder in registry.ENCODERS and self.encoder_options:
+            allowed = registry.option_names(registry.resolve(registry.ENCODERS, self.encoder))
+            unknown = sorted(set(self.encoder_options) - set(allowed))
+            need(not unknown, "encoder_options", f"unknown option(s) {unknown} for encoder {self.encoder!r}; "
+                 f"allowed: {', '.join(allowed)}")
+        for option, off in (("lidar_history", 1), ("lidar_memory", 0)):  # what puts "lidar_past" in the obs
+            value = self.env_overrides.get(option, off)
+            need(value == off or self.encoder == "cnn", "encoder",
+                 f"must be 'cnn' with env_overrides.{option} = {value} (the other encoders take one scan)")
+        for name in ("actor_hidden", "critic_hidden"):
+            need(all(w >= 1 for w in getattr(self, name)), name, "every width must be >= 1")
+        from quadjax.agents.networks import ACTIVATIONS  # the one list of activations
+
+        need(self.activation in ACTIVATIONS, "activation", f"must be one of {tuple(ACTIVATIONS)}")
+        need(-10.0 <= self.log_std_init <= 5.0, "log_std_init", "must be in [-10, 5]")
+        if isinstance(self.scenario, str):
+            need(bool(self.scenario), "scenario", "must be a non-empty scenario name")
+        else:
+            need(
+                bool(self.scenario)
+                and all(isinstance(k, str) and k for k in self.scenario)
+                and all(w > 0 for w in self.scenario.values()),
+                "scenario",
+                "a mixture must map scenario names to positive weights",
+            )
+        for name in ("learning_rate", "adam_eps", "gamma", "gae_lambda", "clip_eps", "value_clip_eps",
+                     "vf_coef", "ent_coef", "max_grad_norm", "reward_scale", "obs_clip", "log_std_init",
+                     "bc_coef", "bc_coef_final", "bc_anneal_fraction", "bc_label_floor"):
+            if not math.isfinite(getattr(self, name)):
+                problems.append(f"{name} = {getattr(self, name)!r}: must be finite")
+        if problems:
+            raise ConfigError("invalid training config:\n  " + "\n  ".join(dict.fromkeys(problems)))
+        return self
+
+    def __hash__(self) -> int:  # dicts are not hashable; hash their YAML form
+        return hash(yaml.safe_dump(to_dict(self), sort_keys=True))
+
+
+FIELDS: dict[str, dataclasses.Field] = {f.name: f for f in dataclasses.fields(TrainConfig)}
+_TYPES: dict[str, Any] = typing.get_type_hints(TrainConfig, localns={"EnvConfig": object})  # coerced by name
+
+
+# ---------------------------------------------------------------------------------------------------------
+# coercion: YAML / CLI values -> typed fields
+# ---------------------------------------------------------------------------------------------------------
+def _number(value: Any) -> float:
+    if isinstance(value, bool):
+        raise TypeError("a number, not a boolean")
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, str):  # PyYAML reads "1e-5" (no dot) as a string
+        return float(value.replace("_", ""))
+    raise TypeError(f"a number, not {type(value).__name__}")
+
+
+def _int(value: Any) -> int:
+    if isinstance(value, int) and not isinstance(value, bool):
+        return value
+    x = _number(value)
+    if not x.is_integer():
+        raise TypeError(f"an integer, not {value!r}")
+    return int(x)
+
+
+def _coerce(name: str, value: Any) -> Any:
+    kind = _TYPES[name]
+    try:
+        if kind is int:
+            return _int(value)
+        if kind is float:
+            return _number(value)
+        if kind is bool:
+            if isinstance(value, bool):
+                return value
+            words = {"true": True, "yes": True, "on": True, "1": True}
+            words |= {"false": False, "no": False, "off": False, "0": False}
+            if isinstance(value, str) and value.lower() in words:
+                return words[value.lower()]
+            raise TypeError(f"true or false, not {value!r}")
+        if kind is str:
+            if not isinstance(value, str):
+                raise TypeError(f"a string, not {type(value).__name__}")
+            return value
+        if typing.get_origin(kind) is tuple:  # tuple[int, ...]
+            if isinstance(value, str):
+                value = [v for v in value.replace("[", "").replace("]", "").split(",") if v.strip()]
+            if isinstance(value, int) and not isinstance(value, bool):
+                value = [value]
+            if not isinstance(value, Sequence) or isinstance(value, str):
+                raise TypeError(f"a list of integers, not {value!r}")
+            return tuple(_int(v) for v in value)
+        if name == "scenario":
+            if isinstance(value, str):
+                return value
+            if isinstance(value, Mapping):
+                return {str(k): _number(w) for k, w in value.items()}
+            raise TypeError(f"a scenario name or a {{name: weight}} mapping, not {value!r}")
+        if name == "env_overrides":
+            if value is not None and not isinstance(value, (Mapping, _env_config_class())):
+                raise TypeError(f"a mapping of environment options to values, not {value!r}")
+            try:
+                return _env_config(value)
+            except ValueError as err:  # names the option (and the nested field) and what it expects
+                raise ConfigError(f"env_overrides: {err}") from None
+        if name == "encoder_options":
+            if value is None:
+                return {}
+            if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+                raise TypeError(f"a mapping of field names to values, not {value!r}")
+            return dict(value)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{name} = {value!r}: expected {err}") from None
+    raise AssertionError(f"no coercion for field {name} of type {kind}")  # pragma: no cover
+
+
+def from_dict(data: Mapping[str, Any], where: str = "config") -> TrainConfig:
+    """Build a validated `TrainConfig` from a mapping; unknown keys raise `ConfigError` naming them."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{where}: expected a mapping of field names to values, got {type(data).__name__}")
+    unknown = [k for k in data if k not in FIELDS]
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown field(s) {', '.join(map(repr, unknown))}; known fields: {', '.join(FIELDS)}"
+        )
+    problems, values = [], {}
+    for name, value in data.items():
+        try:
+            values[name] = _coerce(name, value)
+        except ConfigError as err:
+            problems.append(str(err))
+    if problems:
+        raise ConfigError(f"{where}: invalid training config:\n  " + "\n  ".join(problems))
+    try:
+        return TrainConfig(**values).validate()
+    except ConfigError as err:
+        raise ConfigError(f"{where}: {err}") from None
+
+
+def to_dict(config: TrainConfig) -> dict[str, Any]:
+    """Plain YAML-able dict (tuples become lists)."""
+    out = {}
+    for name in FIELDS:
+        v = getattr(config, name)
+        if name == "env_overrides":
+            out[name] = v.to_dict()
+            continue
+        out[name] = list(v) if isinstance(v, tuple) else (dict(v) if isinstance(v, dict) else v)
+    return out
+
+
+def load_yaml(path: str | Path) -> TrainConfig:
+    """Load and validate a config file (missing fields take the defaults)."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except OSError as err:
+        raise ConfigError(f"cannot read config file {path}: {err.strerror}") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+    return from_dict(data, where=str(path))
+
+
+def save_yaml(config: TrainConfig, path: str | Path) -> None:
+    """Write the resolved config (every field) as YAML."""
+    Path(path).write_text(yaml.safe_dump(to_dict(config), sort_keys=False, default_flow_style=None))
+
+
+# ---------------------------------------------------------------------------------------------------------
+# command line
+# ---------------------------------------------------------------------------------------------------------
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def add_config_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--config`` and one ``--field-name`` flag per `TrainConfig` field (values parsed as YAML)."""
+    parser.add_argument(
+        "--config", type=Path, default=None, help="YAML config file (default: configs/default.yaml)"
+    )
+    group = parser.add_argument_group("config fields (override the file; values are YAML)")
+    defaults = TrainConfig()
+    for name in FIELDS:
+        group.add_argument(_flag(name), dest=name, default=None, metavar="VALUE",
+                           help=f"TrainConfig default {getattr(defaults, name)!r}")
+
+
+def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """The field values given on the command line, parsed as YAML scalars/collections."""
+    out = {}
+    for name in FIELDS:
+        raw = getattr(args, name, None)
+        if raw is None:
+            continue
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            value = raw
+        out[name] = raw if value is None else value
+    return out
+
+
+def default_config_path() -> Path | None:
+    """``configs/default.yaml`` next to the package (repository checkout), if it exists."""
+    path = Path(__file__).resolve().parents[2] / "configs" / "default.yaml"
+    return path if path.exists() else None
+
+
+def resolve_config(config_path: Path | None, overrides: Mapping[str, Any]) -> TrainConfig:
+    """File (or the built-in defaults) plus command-line overrides, validated."""
+    base = to_dict(load_yaml(config_path)) if config_path is not None else to_dict(TrainConfig())
+    where = f"{config_path} + command line" if config_path is not None else "command line"
+    return from_dict({**base, **overrides}, where=where)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainArgs:
+    config: TrainConfig
+    run_dir: Path
+    resume: bool
+    num_seeds: int | None = None  # None: 1 (a resumed run: the run's)
+    devices: int | None = None  # None: all devices
+    coordinator: str | None = None  # jax.distributed coordinator HOST:PORT
+    num_processes: int | None = None
+    process_id: int | None = None
+    logger: str = "jsonl"  # LOGGERS: metrics.jsonl only, or TensorBoard event files too
+
+
+def parse_train_args(argv: Sequence[str] | None = None) -> TrainArgs:
+    """Parse ``train.py`` arguments. With ``--resume RUN_DIR`` the config is RUN_DIR/config.yaml and only
+    the run-control fields (`RUN_CONTROL_FIELDS`) may be overridden."""
+    parser = argparse.ArgumentParser(
+        prog="train.py",
+        description="Train the PPO collision-avoidance agent (thesis 3.3-3.4).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--out", type=Path, default=None, help="run directory (default: runs/<time-stamp>)")
+    parser.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
+                        help="continue the run in RUN_DIR from its last checkpoint")
+    scale = parser.add_argument_group("scaling out (README: Scaling out)")
+    scale.add_argument("--num-seeds", type=int, default=None, metavar="K",
+                       help="train seeds seed..seed+K-1 vmapped in one program (RUN_DIR/seed_<s>/ each)")
+    scale.add_argument("--devices", type=int, default=None, metavar="N",
+                       help="shard the env batch over N devices (default: all; num_envs must divide by N)")
+    scale.add_argument("--coordinator", default=None, metavar="HOST:PORT",
+                       help="jax.distributed coordinator (process 0's address) for a multi-host run")
+    scale.add_argument("--num-processes", type=int, default=None, metavar="P", help="processes in all")
+    scale.add_argument("--process-id", type=int, default=None, metavar="I", help="this process, 0..P-1")
+
+    parser.add_argument("--logger", choices=LOGGERS, default="jsonl",
+                        help="tensorboard: also write TensorBoard event files of every metric (quadjax[tensorboard])")
+    add_config_arguments(parser)
+    args = parser.parse_args(argv)
+    scaling = dict(num_seeds=args.num_seeds, devices=args.devices, coordinator=args.coordinator,
+                   num_processes=args.num_processes, process_id=args.process_id, logger=args.logger)
+    overrides = overrides_from_args(args)
+    try:
+        if args.resume is not None:
+            if args.out is not None and args.out.resolve() != args.resume.resolve():
+                raise ConfigError("--out and --resume name different run directories")
+            if args.config is not None:
+                raise ConfigError("--config cannot be combined with --resume (the run's config.yaml is used)")
+            saved = args.resume / "config.yaml"
+            if not saved.exists():
+                raise ConfigError(f"--resume {args.resume}: no config.yaml there (not a run directory?)")
+            bad = [n for n in overrides if n not in RUN_CONTROL_FIELDS]
+            if bad:
+                raise ConfigError(
+                    f"--resume: cannot change {', '.join(bad)} of an existing run "
+                    f"(only {', '.join(RUN_CONTROL_FIELDS)} may be overridden)"
+                )
+            config = resolve_config(saved, overrides)
+            return TrainArgs(config, args.resume, True, **scaling)
+        config_path = args.config if args.config is not None else default_config_path()
+        config = resolve_config(config_path, overrides)
+    except ConfigError as err:
+        parser.exit(2, f"{parser.prog}: error: {err}\n")
+    run_dir = args.out or Path("runs") / datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    return TrainArgs(config, run_dir, False, **scaling)
+

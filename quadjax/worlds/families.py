@@ -1,0 +1,152 @@
+"""Generalisation worlds (`evaluate.py --suite novel`): seeded world families no training mixture draws from.
+
+Each family is a host-side NumPy generator: ``family_specs(name, seed, count)`` draws ``count`` fixed worlds
+(a gently curving 4-segment path and its spheres) from ``numpy.random.default_rng(seed)``; an evaluation row
+is the uniform mixture of those worlds (``quadjax.env.make_params(family_specs(name, seed))``).
+None of them is a `quadjax.worlds.scenarios.SCENARIOS`
+name, so a training config cannot select them, and no training world comes from the same generator.
+
+* ``wall_gap`` -- a wall of overlapping spheres (r 2.5-3 m) across the path at its middle waypoint, a disk
+  of 21 m radius in the path's normal plane, with **one opening** of free radius at least 2-3 m (beyond the
+  1 m safety radius) whose centre lies 6.5-9.5 m off the path (always far enough that the sphere on the path
+  stays): the path itself is blocked, the opening is within the action's reach.
+* ``forest`` -- 40-55 small spheres (r 0.8-2 m) in a 12 m tube around the path between 15 m after the start
+  and 10 m before the end, every two at least 4 m apart surface to surface (passages stay open).
+* ``slalom`` -- 5 spheres (r 4-6 m) every 20-26 m, each covering the path from alternating sides (centre
+  1.5-3 m short of its radius off the path, the side flipping by 180 degrees +- 30 from one to the next).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quadjax.worlds import scenarios as qscen
+
+FAMILIES = ("wall_gap", "forest", "slalom")
+NOVEL_CAPACITY = 64  # obstacle slots: up to 58 fixed spheres
+SEGMENT_M = 30.0
+NUM_SEGMENTS = 4
+WALL_RADIUS_M = 21.0  # wall_gap: sphere centres within this radius of the path (reach: 14 m at the corners)
+
+
+def _path(rng: np.random.Generator) -> np.ndarray:
+    """5 waypoints from the origin: heading U(-pi, pi), each 30 m segment turning U(-20, 20) deg in azimuth
+    from the previous one and climbing U(-10, 10) deg."""
+    chi = rng.uniform(-np.pi, np.pi)
+    pts = [np.zeros(3)]
+    for _ in range(NUM_SEGMENTS):
+        chi += np.deg2rad(rng.uniform(-20.0, 20.0))
+        nu = np.deg2rad(rng.uniform(-10.0, 10.0))
+        pts.append(pts[-1] + SEGMENT_M * np.array([np.cos(chi) * np.cos(nu), np.sin(chi) * np.cos(nu), np.sin(nu)]))
+    return np.asarray(pts)
+
+
+def _polyline(waypoints: np.ndarray, samples: int = 2000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Dense samples of the waypoint polyline: points, unit tangents, arc length (a close stand-in for the
+    QPMI path, which passes through every waypoint)."""
+    seg = np.diff(waypoints, axis=0)
+    lengths = np.linalg.norm(seg, axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(lengths)])
+    s = np.linspace(0.0, cum[-1], samples)
+    idx = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
+    frac = (s - cum[idx]) / lengths[idx]
+    pts = waypoints[idx] + frac[:, None] * seg[idx]
+    return pts, seg[idx] / lengths[idx, None], s
+
+
+def _normal_plane(tangent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    h = np.cross([0.0, 0.0, 1.0], tangent)
+    h /= np.linalg.norm(h)
+    v = np.cross(tangent, h)
+    return h, v / np.linalg.norm(v)
+
+
+def _at(waypoints: np.ndarray, u: float) -> tuple[np.ndarray, np.ndarray]:
+    pts, tan, s = _polyline(waypoints)
+    i = int(np.clip(np.searchsorted(s, u), 0, len(s) - 1))
+    return pts[i], tan[i]
+
+
+def wall_gap(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    wp = _path(rng)
+    base, tan = _at(wp, 0.5 * SEGMENT_M * NUM_SEGMENTS)
+    # The wall is normal to the *middle waypoint's* chord so it stays square to the path there.
+    h, v = _normal_plane(tan)
+    r = rng.uniform(2.5, 3.0)
+    spacing = 1.9 * r  # neighbouring spheres overlap: no gap between them
+    k = int(np.ceil(WALL_RADIUS_M / spacing))
+    gx, gy = np.meshgrid(np.arange(-k, k + 1) * spacing, np.arange(-k, k + 1) * spacing, indexing="ij")
+    cells = np.stack([gx.ravel(), gy.ravel()], 1)
+    cells = cells[np.linalg.norm(cells, axis=1) <= WALL_RADIUS_M]  # a disk beyond the action's reach
+    free = rng.uniform(2.0, 3.0)  # free radius of the opening beyond the safety radius
+    removed = free + 1.0 + r  # spheres whose centres lie this close to the opening's centre go
+    angle = rng.uniform(0.0, 2.0 * np.pi)
+    # the opening's centre lies far enough off the path that the sphere on the path stays
+    hole = rng.uniform(removed + 1.0, 9.5) * np.array([np.cos(angle), np.sin(angle)])
+    keep = np.linalg.norm(cells - hole, axis=1) > removed
+    cells = cells[keep]
+    if len(cells) > NOVEL_CAPACITY - qscen.RANDOM_SLOTS:  # farthest spheres first to go
+        cells = cells[np.argsort(np.linalg.norm(cells, axis=1))[: NOVEL_CAPACITY - qscen.RANDOM_SLOTS]]
+    centers = base + cells[:, :1] * h + cells[:, 1:] * v
+    return wp, centers, np.full(len(centers), r)
+
+
+def forest(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    wp = _path(rng)
+    pts, tan, s = _polyline(wp)
+    length = s[-1]
+    target = int(rng.integers(40, 56))
+    centers: list[np.ndarray] = []
+    radii: list[float] = []
+    for _ in range(4000):
+        if len(centers) >= target:
+            break
+        i = int(np.clip(np.searchsorted(s, rng.uniform(15.0, length - 10.0)), 0, len(s) - 1))
+        h, v = _normal_plane(tan[i])
+        rho, phi = 12.0 * np.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * np.pi)
+        c = pts[i] + rho * (np.cos(phi) * h + np.sin(phi) * v)
+        r = rng.uniform(0.8, 2.0)
+        if centers and np.min(np.linalg.norm(np.asarray(centers) - c, axis=1) - np.asarray(radii)) < r + 4.0:
+            continue
+        centers.append(c)
+        radii.append(r)
+    return wp, np.asarray(centers), np.asarray(radii)
+
+
+def slalom(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    wp = _path(rng)
+    pts, tan, s = _polyline(wp)
+    u = rng.uniform(18.0, 24.0)
+    side = rng.uniform(0.0, 2.0 * np.pi)
+    centers, radii = [], []
+    for _ in range(5):
+        i = int(np.clip(np.searchsorted(s, u), 0, len(s) - 1))
+        h, v = _normal_plane(tan[i])
+        r = rng.uniform(4.0, 6.0)
+        d = r - rng.uniform(1.5, 3.0)
+        centers.append(pts[i] + d * (np.cos(side) * h + np.sin(side) * v))
+        radii.append(r)
+        side += np.pi + np.deg2rad(rng.uniform(-30.0, 30.0))
+        u += rng.uniform(20.0, 26.0)
+        if u > s[-1] - 12.0:
+            break
+    return wp, np.asarray(centers), np.asarray(radii)
+
+
+GENERATORS = {"wall_gap": wall_gap, "forest": forest, "slalom": slalom}
+
+
+def family_specs(name: str, seed: int, count: int) -> list[qscen.ScenarioSpec]:
+    """``count`` seeded worlds of family ``name`` as fixed `ScenarioSpec` s (obstacle capacity 64)."""
+    if name not in GENERATORS:
+        raise ValueError(f"unknown world family {name!r}; known: {', '.join(FAMILIES)}")
+    if not 1 <= count <= 10_000:
+        raise ValueError(f"count = {count}: allowed 1..10000 worlds")
+    rng = np.random.default_rng(seed)
+    specs = []
+    for i in range(count):
+        wp, centers, radii = GENERATORS[name](rng)
+        specs.append(qscen.fixed_spec(wp, centers, radii, start_noise_m=1.0, obstacle_capacity=NOVEL_CAPACITY,
+                                      name=f"{name} world {i}"))
+    return specs
+

@@ -1,3 +1,0 @@
-#!/bin/bash
-# usage: results/issue11/s13/eval.sh RUN_DIR NAME SEED [SEED ...]: session 10's seven-row evaluation, files here.
-OUT=results/issue11/s13 exec "$(dirname "$0")/../s10/eval.sh" "$@"
