@@ -50,6 +50,7 @@ plugins:
             docstring_style: google
             docstring_options:
               warn_unknown_params: false
+              warn_missing_types: false
             show_source: true
             show_root_heading: true
             show_root_full_path: true
@@ -61,7 +62,8 @@ plugins:
             separate_signature: true
             show_signature_annotations: true
             filters: ["!^_"]
-            show_if_no_docstring: false
+            show_if_no_docstring: true
+            show_labels: false
 
 hooks:
   - docs/_hooks/repo_links.py

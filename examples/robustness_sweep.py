@@ -1,4 +1,4 @@
-"""A robustness curve in one compiled program: vmap the evaluation over a perturbation's level (issue 13).
+"""A robustness curve in one compiled program: vmap the evaluation over a perturbation's level.
 
     python examples/robustness_sweep.py                       # the shipped policy, LiDAR noise 0-1.5 m
     python examples/robustness_sweep.py --field wind_mps --levels 0,1,2,3 --episodes 64

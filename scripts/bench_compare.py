@@ -1,4 +1,4 @@
-"""Before / after throughput in one run on one machine (issue 14): ``python -m quadjax.bench all --json`` of an
+"""Before / after throughput in one run on one machine: ``python -m quadjax.bench all --json`` of an
 earlier commit and of the working tree, alternately, and train.py's time to its first update on a warm cache.
 
     python scripts/bench_compare.py --base REV [--rounds 2] [--json compare.json] [--no-startup]

@@ -1,4 +1,4 @@
-"""The exported policy in the loop, as on a flight computer (issue 15, docs/deployment.md).
+"""The exported policy in the loop, as on a flight computer (docs/how-to/export.md).
 
 1. Exports the policy (``--policy``, default the shipped one) to ONNX and to NumPy.
 2. Flies ``--episodes`` episodes per world with onnxruntime in a host loop over the simulator
@@ -25,8 +25,8 @@ import onnxruntime as ort
 
 import quadjax.env as qenv
 from quadjax.export import writer as qexport
-from quadjax.training.checkpoint import load_policy
 from quadjax.policies import DEFAULT_POLICY
+from quadjax.training.checkpoint import load_policy
 from quadjax.training.ppo import make_policy_apply
 
 

@@ -1,4 +1,4 @@
-"""Overlay several policies' robustness curves (issue 13): success against each perturbation's level.
+"""Overlay several policies' robustness curves: success against each perturbation's level.
 
     python evaluate.py --suite robustness --policy runs/X --json rx.json        # one file per policy
     python scripts/plot_robustness.py shipped.json controller.json rx.json --out docs/figures/robustness.png

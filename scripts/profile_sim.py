@@ -1,4 +1,4 @@
-"""Where one simulator step's time goes (issue 14; docs/performance.md "Session 17").
+"""Where one simulator step's time goes (docs/performance.md).
 
     python scripts/profile_sim.py --json profile_sim.json [--num-envs 512] [--scenario expert]
 
@@ -19,8 +19,8 @@ import statistics
 
 import jax.numpy as jnp
 
-from quadjax.bench import measure as benchmark
 from quadjax import env as qenv
+from quadjax.bench import measure as benchmark
 from quadjax.sim import path as qpath
 
 

@@ -1,4 +1,4 @@
-"""Where one PPO update of the default config spends its time (issue 14; docs/performance.md).
+"""Where one PPO update of the default config spends its time (docs/performance.md).
 
     python scripts/profile_training.py --json profile.json   [--config C]
 
@@ -32,9 +32,8 @@ import jax
 import jax.numpy as jnp
 
 from quadjax.bench import measure as benchmark
-
-from quadjax.training import ppo
 from quadjax.sim import lidar as qlidar
+from quadjax.training import ppo, task
 from quadjax.training.config import default_config_path, load_yaml
 
 
@@ -75,7 +74,7 @@ def main() -> None:
     out["rollout_and_gae_s"] = t1 - epoch
     out["distillation_s"] = t4 - t_nobc
 
-    env = ppo.make_env(config)
+    env = task.make_env(config)
     mixture = config.scenario if isinstance(config.scenario, str) else dict(config.scenario)
     env_run = benchmark.bench_env(n, scenario=mixture, agent_steps=steps, repeats=a.repeats)
     sim_run = benchmark.bench_sim(n, scenario=mixture, agent_steps=steps, repeats=a.repeats)

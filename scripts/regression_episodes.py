@@ -1,4 +1,4 @@
-"""Outcomes of a few fixed episodes, the reference of tests/test_regression.py.
+"""Outcomes of a few fixed episodes, the reference of tests/evaluation/test_regression.py.
 
     python scripts/regression_episodes.py > tests/data/regression_episodes.json
 
@@ -16,8 +16,8 @@ import numpy as np
 
 CASES = (  # (name, scenario, policy: None = shipped, "zero" = the controller alone, episodes, seed)
     ("controller_beginner", "beginner_off_path", "zero", 4, 7),
-    ("shipped_expert", "expert", None, 4, 11),  # the spherical student since session 15 (re-recorded then)
-    ("offset_expert", "expert", "offset", 4, 11),  # the default of sessions 9-14: shipped_expert's old numbers
+    ("shipped_expert", "expert", None, 4, 11),  # the shipped policy: the spherical student
+    ("offset_expert", "expert", "offset", 4, 11),  # the offset-action student (quadjax/policies/offset)
 )
 KEYS = ("success", "collision", "progression", "ape_m", "episode_return", "sim_steps")
 

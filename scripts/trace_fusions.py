@@ -1,4 +1,4 @@
-"""Per-fusion profile of the simulator step (issue 14): XLA:CPU's own timing of every fusion (thunk) of the
+"""Per-fusion profile of the simulator step: XLA:CPU's own timing of every fusion (thunk) of the
 compiled step, read from a `jax.profiler` trace (its perfetto JSON).
 
     python scripts/trace_fusions.py SCENARIO NUM_ENVS AGENT_STEPS [ACTION] [--where] [--lines] [--count]
@@ -10,7 +10,7 @@ operation each of the top fusions came from (the compiled HLO's metadata), ``--l
 (file:line of the operation each fusion's metadata names; the fusion's root, so a fusion's whole time goes to
 one line), ``--count`` the number of thunks that run once per simulation step (those called AGENT_STEPS x
 sub-steps times) and their share of the traced time: at 64 environments that count, not arithmetic, sets the
-simulator's speed (docs/performance.md "Session 20").
+simulator's speed (docs/performance.md).
 """
 
 from __future__ import annotations

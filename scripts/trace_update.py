@@ -1,5 +1,5 @@
 """Thunks of one training update (default config, NUM_STEPS rollout steps) by how often they run: once per
-simulation step, agent step, minibatch, epoch or update (issue 14, session 21):
+simulation step, agent step, minibatch, epoch or update (docs/performance.md):
 
     QUADJAX_PROGRAM_CACHE=0 python scripts/trace_update.py NUM_STEPS taught|untaught [--class "agent step"]
 
@@ -16,9 +16,7 @@ import time
 import jax
 from trace_fusions import traced_thunks  # scripts/, beside this file
 
-from quadjax.training import ppo
-
-from quadjax.training import scaling
+from quadjax.training import scaling, task
 from quadjax.training.config import default_config_path, load_yaml
 
 
@@ -28,7 +26,7 @@ def main() -> None:
     teach = (args[1] if len(args) > 1 else "taught") == "taught"
     config = load_yaml(default_config_path())
     config = config.replace(num_steps=steps, total_steps=max(config.total_steps, config.num_envs * steps))
-    trainer = ppo.make_trainer(config)
+    trainer = task.make_task_trainer(config)
     scaled = scaling.ScaledTrainer(trainer, 1, scaling.make_mesh(None))
     runner = jax.block_until_ready(scaled.init())
     step = scaled.compile_updates(runner, 1, teach)

@@ -11,7 +11,7 @@ import pathlib
 
 # Compilation is most of the suite's time on a fresh clone (CI), and much of an XLA:CPU compilation is LLVM
 # optimising the machine code (one evaluate.py run with figures: 23.1 s of compilation by default, 13.5 s at -O0;
-# docs/performance.md "Session 19"). The suite therefore compiles with LLVM's -O0 backend: XLA's own optimisation of
+# docs/performance.md). The suite therefore compiles with LLVM's -O0 backend: XLA's own optimisation of
 # the program (fusion, simplification) is the same as in production, the code runs slower but the tests' programs
 # are small. The numbers are IEEE float32 either way; the instructions chosen (fused multiply-adds among them) may
 # round differently, as a different CPU does, which the tests' tolerances are written for. Subprocesses (train.py,

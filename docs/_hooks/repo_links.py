@@ -8,7 +8,9 @@ on pages that include a snippet only:
 * ``docs/...`` -> the same file inside the site (relative to the page);
 * ``README.md`` / ``RESULTS.md`` / ``CHANGELOG.md`` -> the site's home, results and changelog pages;
 * any other existing file of the repository -> its page on ``repo_url`` when mkdocs.yml sets one, else the
-  link text alone (the path stays readable, nothing is left dangling).
+  link text alone (the path stays readable, nothing is left dangling);
+* GitHub's list rules (a list right after a paragraph line, nested items indented by 2 spaces) -> the blank
+  line and the 4-space indentation that Python-Markdown needs.
 """
 
 from __future__ import annotations
@@ -25,6 +27,10 @@ PAGES = {"README.md": "index.md", "RESULTS.md": "results.md", "CHANGELOG.md": "c
 _state: dict = {"page": None, "root": None, "docs": None, "repo_url": None}
 
 
+ITEM = re.compile(r"^(\s*)([-*+]|\d+\.)\s")
+FENCE = re.compile(r"^\s*(```|~~~)")
+
+
 class _Rewrite(Preprocessor):
     def run(self, lines: list[str]) -> list[str]:
         page = _state["page"]
@@ -32,7 +38,35 @@ class _Rewrite(Preprocessor):
             return lines
         depth = posixpath.dirname(page).count("/") + (1 if posixpath.dirname(page) else 0)
         up = "../" * depth
-        return [LINK.sub(lambda m: _link(m, up), line) for line in lines]
+        return _lists([LINK.sub(lambda m: _link(m, up), line) for line in lines])
+
+
+def _lists(lines: list[str]) -> list[str]:
+    """GitHub's list rules in Python-Markdown's terms: a list may follow a paragraph line directly (a blank line is
+    inserted before it), and nested items are indented by 2 spaces (doubled to the 4 Python-Markdown needs)."""
+    out: list[str] = []
+    in_fence = in_list = False
+    for line in lines:
+        if FENCE.match(line):
+            in_fence = not in_fence
+        if in_fence:
+            out.append(line)
+            continue
+        item = ITEM.match(line)
+        if not line.strip():
+            out.append(line)
+            continue
+        if item and not item.group(1):
+            if out and out[-1].strip() and not in_list:
+                out.append("")
+            in_list = True
+        elif in_list and line.startswith(" "):
+            indent = len(line) - len(line.lstrip(" "))
+            line = " " * (2 * indent) + line.lstrip(" ")
+        elif in_list and not line.startswith(" ") and out and not out[-1].strip():
+            in_list = False
+        out.append(line)
+    return out
 
 
 def _link(m: re.Match, up: str) -> str:

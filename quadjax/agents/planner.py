@@ -58,6 +58,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from quadjax import registry as qregistry
+from quadjax.agents.policy import Policy
 from quadjax.sim import lidar as qlidar
 from quadjax.sim import path as qpath
 from quadjax.sim.params import check_range
@@ -513,46 +514,17 @@ def planner_corner_actions(state, params, planner: PlannerParams) -> jax.Array:
 #: flies into the cup (0/10 episodes with 8 and with 32 spheres, 10/10 with all 100).
 DEFAULT = PlannerParams(horizon_m=20.0, max_spheres=128)
 
-#: Teachers of `quadjax.training.ppo`'s distillation loss, by the config's ``bc_teacher``:
-#: "local" -- 15 m horizon, +-10 m, the 6 nearest spheres, no side bias: about a quarter of the default's
-#: cost; the teacher of the shipped policy (97 % on expert in 30 episodes, dead-end 0 %);
-#: "full" -- the evaluation planner `DEFAULT` (dead-end 100 %);
-#: "visible" -- `DEFAULT` around only the spheres the current scan hits (`PlannerParams.visible_only`);
-#: "far" -- `DEFAULT` with a 25 m horizon, the LiDAR's range: a closed obstacle (the dead-end's shell, a deep
-#: cup) enters the plan when its bottom comes into the scan's range, 5 m earlier than with 20 m, so the detour
-#: starts where the student can first see why;
-#: "escape" -- `DEFAULT`, but where its corridor is blocked (bottleneck < 0: late for the detour, a state only
-#: a student reaches, e.g. 8 m inside the dead-end's shell still near the axis), the plan of a corridor that may
-#: move 2 cells (2 m) sideways per 1 m slice: steeper than the default's 45 degrees, within what the controller
-#: flies (the PPO-only policy leaves the dead-end's axis at ~60 degrees). The plain plan falls back to the
-#: path there -- the label "fly straight in";
-#: "consistent" -- `DEFAULT` comparing corridors by half metres of clearance (``clearance_step_m``), ties to
-#: the path, then to the side the quadcopter is already on (``follow_per_m``), then left/up: round a shell or
-#: a cup most corners tie, and the label is a function of what the student sees and where it is, not of
-#: sphere jitter;
-#: "quadrant" -- `DEFAULT` choosing its quadrant first (``corner_tolerance_m`` 1 m: every quadrant whose
-#: corridor keeps max(min(best, 1 m), best - 1 m) is acceptable), toward the quadcopter's displacement, else
-#: left/up, so that round a shell whose corners differ by less than a metre the corner does not hang on them.
-#: "near" -- `DEFAULT` with a 12 m horizon: its detours begin 8 m later, where a wall's opening spans more than the
-#: scan's 24-degree ray spacing, so the student's observation shows which way the teacher turns (as a policy
-#: wall_gap, expert, forest and proficient 30/30 each, dead-end 0/30: a closed shell needs the early detour).
-#: "far_quadrant" -- "quadrant" with the 25 m horizon of "far": round a shell the detour begins ~5 m earlier,
-#: so a student that under-reacts at the onset still has the time to reach a corner.
+#: Teachers of the distillation loss (`quadjax.training.ppo`), by the config's ``bc_teacher``:
+#: "local" -- 15 m horizon, +-10 m, the 6 nearest spheres, no side bias: about a quarter of the default's cost
+#: (dead-end 0 %); "full" -- the evaluation planner `DEFAULT` (dead-end 100 %), the teacher of the shipped
+#: policies; "quadrant" -- `DEFAULT` choosing its quadrant first (``corner_tolerance_m`` 1 m: every quadrant whose
+#: corridor keeps max(min(best, 1 m), best - 1 m) is acceptable), the teacher of ``bc_candidates``'s
+#: multiple-choice loss. Other planners are `PlannerParams` values (``DEFAULT.replace(horizon_m=25.0)``, ...).
 VISIBLE = PlannerParams(horizon_m=20.0, max_spheres=128, visible_only=True)
 TEACHERS = {
     "local": PlannerParams(half_width_m=10.0, horizon_m=15.0, max_spheres=6, side_bias_per_m=0.0),
     "full": DEFAULT,
-    "visible": VISIBLE,
-    "far": DEFAULT.replace(horizon_m=25.0),
-    "escape": DEFAULT.replace(escape_shift_cells=2),
-    "deficit": DEFAULT.replace(objective="deficit"),
-    "consistent": DEFAULT.replace(clearance_step_m=0.5, follow_per_m=0.01),
     "quadrant": DEFAULT.replace(corner_tolerance_m=1.0),
-    "near": DEFAULT.replace(horizon_m=12.0),
-    "far_quadrant": DEFAULT.replace(horizon_m=25.0, corner_tolerance_m=1.0),
-    "peak": DEFAULT.replace(label_point="peak", peak_slope=0.8),
-    "peak_quadrant": DEFAULT.replace(label_point="peak", peak_slope=0.8, corner_tolerance_m=1.0),
-    "peak_escape": DEFAULT.replace(label_point="peak", peak_slope=0.8, escape_shift_cells=2),
 }
 TEACHER = TEACHERS["local"]
 
@@ -568,13 +540,12 @@ def plan_corner_actions(states, params, planner: PlannerParams) -> jax.Array:
     return jax.vmap(planner_corner_actions, in_axes=(0, None, None))(states, params, planner)
 
 
-def make_planner_policy(planner: PlannerParams | None = None):
-    """A privileged `PolicyFn` for evaluation: ``policy(obs, key, states, params)`` (batched states)."""
+def make_planner_policy(planner: PlannerParams | None = None) -> Policy:
+    """A privileged `Policy` for evaluation: ``act(obs, key, states, params)`` (batched states)."""
     planner = (DEFAULT if planner is None else planner).validate()
 
     def policy(obs, key, states, params):
         del obs, key
         return plan_actions(states, params, planner)
 
-    policy.privileged = True  # type: ignore[attr-defined]
-    return policy
+    return Policy(policy, privileged=True)

@@ -7,8 +7,8 @@ steps/s in one object. The measurements live in `quadjax.bench.measure`.
 Every result also carries the machine: ``cpu`` (model and widest vector ISA), ``cpus`` and the 1-minute load
 average before and after the measurement (``load_before`` / ``load_after``; None where the OS has none). On the
 shared 2-vCPU development machine the same program reads up to 2x apart between a quiet and a loaded hour
-(issue 14), so a figure taken with the load average well above the benchmark's own ~1 is not comparable with one
-taken on a quiet machine, nor one taken on another CPU model.
+(docs/performance.md), so a figure taken with the load average well above the benchmark's own ~1 is not
+comparable with one taken on a quiet machine, nor one taken on another CPU model.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from pathlib import Path
 def cpu_description() -> str | None:
     """``"<model name>, family F model M, <widest vector ISA>"`` from /proc/cpuinfo (Linux), else None.
 
-    Two machines of one kind can carry different CPUs (session 24 found an AVX2-only EPYC where earlier sessions'
-    rounding differed), and the vector ISA moves both the throughput and float32 rounding of XLA:CPU's code."""
+    Two machines of one kind can carry different CPUs (an AVX2-only AMD EPYC beside CPUs with AVX-512), and
+    the vector ISA moves both the throughput and float32 rounding of XLA:CPU's code."""
     try:
         text = Path("/proc/cpuinfo").read_text()
     except OSError:

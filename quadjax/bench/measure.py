@@ -122,7 +122,7 @@ def bench_train(
     """
     from pathlib import Path
 
-    from quadjax.training import ppo, scaling
+    from quadjax.training import scaling, task
     from quadjax.training.config import TrainConfig, default_config_path, load_yaml
 
     if config is None:  # a `TrainConfig` given directly (e.g. scripts/profile_training.py's variants) wins
@@ -136,7 +136,7 @@ def bench_train(
     steps = changes.get("num_steps", config.num_steps)
     changes["total_steps"] = max(config.total_steps, num_envs * steps)
     config = config.replace(**changes)
-    trainer = ppo.make_trainer(config)
+    trainer = task.make_task_trainer(config)
     scaled = scaling.ScaledTrainer(trainer, num_seeds, scaling.make_mesh(devices))
     t0 = time.perf_counter()
     runner = jax.block_until_ready(scaled.init())

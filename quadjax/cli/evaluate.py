@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
-    env_options = getattr(policy, "env_options", {})  # e.g. the LiDAR history the policy was trained with
+    env_options = dict(getattr(policy, "env_options", {}))  # e.g. the LiDAR history the policy was trained with
     if args.action is not None:  # a planner policy in another action kind (parse_args checked the policy)
         env_options = {**env_options, "action": args.action}
     worlds: list[tuple[str, object]] = [(name, name) for name in SUITES[args.suite]]

@@ -8,11 +8,17 @@ Functional, gymnax-1.0-style contract, vmappable over environments::
     obs, state, reward, terminated, truncated, info = env.step(key, state, action, params)
 
 One agent step, top to bottom (`step_env`): the action places the next waypoint 5 m ahead (eq 3.26-3.27) and
-defines the alternative path (`quadjax.env.actions.offset`); 10 simulation steps (a `lax.scan`) each project the
-quadcopter on the alternative path, run the controller (eq 3.2-3.22) and one RK4 step (eq 2.2-2.16), then
-project on the original path for the path error, check collision and success, and add the reward (eq 3.31);
-finally the LiDAR is scanned (eq 3.30) and the observation (eq 3.28-3.29) built. The collision-avoidance
-term uses the scan of the observation the action was taken on (as the original, ERRATA).
+defines the alternative path (`quadjax.env.actions.offset`); 10 simulation steps (a `lax.scan` of
+`simulation_substep` over a `SubstepCarry`) each project the quadcopter on the alternative path, run the
+controller (eq 3.2-3.22) and one RK4 step (eq 2.2-2.16), then project on the original path for the path error,
+check collision and success, and add the reward (eq 3.31) to the agent step's `StepTotals`; finally the LiDAR
+is scanned (eq 3.30) and the observation (eq 3.28-3.29) built. The collision-avoidance term uses the scan of
+the observation the action was taken on (as the original, ERRATA).
+
+Perturbations (`quadjax.worlds.perturb`) enter through the hooks of a `quadjax.worlds.perturb.Perturbation`
+(wind and gusts, moving spheres, the true model, LiDAR noise). Without them (``EnvParams.perturb`` None, the
+thesis's perfect world) the hooks are `quadjax.worlds.perturb.NO_PERTURBATION`'s, chosen in Python at trace
+time, which return their inputs: the program holds no perturbation operation.
 
 `step` auto-resets finished environments (the next episode's first observation is returned and the final
 one is in ``info["final_obs"]``). Time-limit cut-off is ``truncated``, never ``terminated``.
@@ -22,6 +28,8 @@ environment actually finished (`lax.cond` over the batch), which is the fast pat
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 from typing import Any, TypedDict
 
 import jax
@@ -121,7 +129,8 @@ class EnvParams:
     # (``"critic_spheres"``, `critic_spheres`), which only the value network reads (`quadjax.agents.networks`);
     # the actor still sees only the LiDAR and the navigation vector. 0 (the default) compiles none of it.
     critic_spheres: int = struct.field(pytree_node=False, default=0)
-    # Domain randomisation (`quadjax.worlds.perturb`): None compiles none of it (the thesis's perfect world).
+    # Domain randomisation (`quadjax.worlds.perturb`): None compiles none of it (the thesis's perfect world;
+    # `quadjax.worlds.perturb.NO_PERTURBATION`).
     perturb: qperturb.Perturbations | None = None
     # The action kind (`quadjax.registry.ACTIONS`): "offset", the thesis's waypoint offset 5 m ahead
     # (`quadjax.env.actions.offset`), or "spherical", the 3-D waypoint around the quadcopter of its further work
@@ -229,6 +238,136 @@ def action_kind(params: EnvParams):
     return qregistry.resolve(qregistry.ACTIONS, params.action, "EnvParams.action")
 
 
+@struct.dataclass
+class StepTotals:
+    """What the simulation steps of one agent step add up; a step after the episode ended adds nothing."""
+
+    reward: jax.Array  # sum of the per-simulation-step rewards (eq 3.31)
+    path_error: jax.Array  # sum of the distances to the original path [m]
+    last_path_error: jax.Array  # the distance after the last applied simulation step [m]
+    collision: jax.Array  # bool: a step ended within safety_radius_m of a sphere surface
+    diverged: jax.Array  # bool: a step left the simulator's valid range
+    success: jax.Array  # bool: a step reached the end of the path (eq 3.40) without crashing
+
+    @classmethod
+    def zero(cls) -> StepTotals:
+        zero, false = jnp.zeros((), jnp.float32), jnp.zeros((), bool)
+        return cls(reward=zero, path_error=zero, last_path_error=zero, collision=false, diverged=false,
+                   success=false)
+
+    def add(self, applied: jax.Array, reward: jax.Array, path_error: jax.Array, collided: jax.Array,
+            diverged: jax.Array, success: jax.Array) -> StepTotals:
+        """These totals with one simulation step's outcome added where ``applied``."""
+        return StepTotals(
+            reward=self.reward + jnp.where(applied, reward, 0.0),
+            path_error=self.path_error + jnp.where(applied, path_error, 0.0),
+            last_path_error=jnp.where(applied, path_error, self.last_path_error),
+            collision=self.collision | (applied & collided),
+            diverged=self.diverged | (applied & diverged),
+            success=self.success | (applied & success),
+        )
+
+
+@struct.dataclass
+class SubstepCarry:
+    """The `lax.scan` carry over the simulation steps of one agent step."""
+
+    quad: jax.Array  # (12,) quadcopter state
+    memory: ControllerState
+    u_path: jax.Array  # closest point on the original path [m]
+    u_follow: jax.Array  # closest point on the alternative path (original-path arc length) [m]
+    sim_step: jax.Array  # int32 simulation steps in this episode
+    alive: jax.Array  # bool: the episode has not ended in an earlier step (the later ones change nothing)
+    totals: StepTotals
+    gust: jax.Array | None  # (3,) the gust (`quadjax.worlds.perturb`; None without gusts)
+
+    @classmethod
+    def start(cls, state: EnvState, perturbation: qperturb.Perturbation) -> SubstepCarry:
+        return cls(quad=state.quad, memory=state.memory, u_path=state.u_path, u_follow=state.u_follow,
+                   sim_step=state.sim_step, alive=jnp.ones((), bool), totals=StepTotals.zero(),
+                   gust=perturbation.gust)
+
+
+@dataclasses.dataclass(frozen=True)
+class SubstepConstants:
+    """What holds over the simulation steps of one agent step (closed over by the `lax.scan`, not carried)."""
+
+    params: EnvParams
+    kind: Any  # the action kind (`action_kind`)
+    reference: Any  # what the action set (`EnvState.offset`): the alternative path or the waypoint segment
+    perturbation: qperturb.Perturbation
+    true_quad: QuadParams  # the model the dynamics integrate (the controller keeps params.quad)
+    path: qpath.Path  # the original path
+    end_point: jax.Array  # (3,) its final waypoint
+    centers: jax.Array  # (K, 3) the sphere centres at the agent step's start
+    reach2: jax.Array  # (K,) (r + safety_radius_m)^2 per sphere slot, -inf for an empty slot
+    r_ca: jax.Array  # the collision-avoidance term of eq 3.31, of the scan the action was taken on (ERRATA)
+    time_limit: jax.Array  # int32 simulation steps this episode may last
+
+    @classmethod
+    def of(cls, state: EnvState, kind: Any, reference: Any, params: EnvParams,
+           perturbation: qperturb.Perturbation) -> SubstepConstants:
+        world = state.world
+        return cls(
+            params=params,
+            kind=kind,
+            reference=reference,
+            perturbation=perturbation,
+            true_quad=perturbation.true_model(params.quad),
+            path=world.path,
+            end_point=world.path.waypoints[world.path.num_waypoints - 1],
+            centers=world.centers,
+            reach2=jnp.where(world.mask, jnp.square(world.radii + params.safety_radius_m), -jnp.inf),
+            r_ca=qreward.collision_avoidance(state.lidar, params.reward),
+            time_limit=jnp.round(world.time_limit_scale * params.max_sim_steps).astype(jnp.int32),
+        )
+
+
+def simulation_substep(fixed: SubstepConstants, carry: SubstepCarry,
+                       key: jax.Array | None) -> tuple[SubstepCarry, None]:
+    """One simulation step (dt_s) of an agent step, the body of its `lax.scan`; ``key``: the perturbations'
+    (`quadjax.worlds.perturb.Perturbation.substep_keys`, None in the perfect world). Once the episode has
+    ended (``carry.alive`` false) the step is still computed but changes nothing."""
+    params, path, dt = fixed.params, fixed.path, fixed.params.quad.dt_s
+    disturbance = fixed.perturbation.substep(key, carry.gust, carry.sim_step, fixed.centers, dt)
+    # waypoint reference: the closest point on the action's reference path, and the path there
+    u_follow, p_ref, d_ref, feedforward, heading, speed = fixed.kind.follow(
+        fixed.reference, path, carry.quad[0:3], carry.u_path, carry.u_follow, params)
+    # controller (eq 3.2-3.22) with the nominal model
+    thrust, memory = control(carry.quad, p_ref, d_ref, feedforward, carry.memory, params.gains, params.quad,
+                             heading, speed)
+    # one RK4 step (eq 2.2-2.16) of the true model, the drag acting on the velocity relative to the air
+    quad, diverged = safe_step(carry.quad, thrust, fixed.true_quad, dt, disturbance.wind)
+    # projection on the original path: progress and path error
+    pos = quad[0:3]
+    u_path = qpath.closest_u(path, pos, carry.u_path)
+    path_error = vec3.norm(qpath.evaluate(path, u_path)[0] - pos)
+    # collision: |c - p| - r <= safety  <=>  |c - p|^2 <= (r + safety)^2 (no square root per sphere slot)
+    rel = disturbance.centers - pos
+    collided = qlidar.chunked_min(vec3.dot(rel, rel) - fixed.reach2) <= 0.0
+    # success (eq 3.40): at the final waypoint, or at the path's end and near the path
+    success = (vec3.norm(pos - fixed.end_point) < params.success_radius_m) | (
+        (u_path >= path.length - params.end_tolerance_m) & (path_error <= params.end_offset_max_m)
+    )
+    crashed = collided | diverged
+    # reward (eq 3.31, 3.36) and the progress term (0 with the thesis's constants)
+    reward = qreward.step_reward(path_error, fixed.r_ca, crashed, params.reward)
+    reward = reward + qreward.progress_reward(u_path - carry.u_path, params.reward)
+    # the step applies only while the episode runs
+    alive = carry.alive
+    sim_step = carry.sim_step + alive.astype(jnp.int32)
+    return SubstepCarry(
+        quad=jnp.where(alive, quad, carry.quad),
+        memory=where_tree(alive, memory, carry.memory),
+        u_path=jnp.where(alive, u_path, carry.u_path),
+        u_follow=jnp.where(alive, u_follow, carry.u_follow),
+        sim_step=sim_step,
+        alive=alive & ~(crashed | success) & (sim_step < fixed.time_limit),
+        totals=carry.totals.add(alive, reward, path_error, collided, diverged, success & ~crashed),
+        gust=where_tree(alive, disturbance.gust, carry.gust),
+    ), None
+
+
 class QuadEnv:
     """Quadcopter path following with LiDAR collision avoidance. Stateless: all state is in `EnvState`."""
 
@@ -289,16 +428,6 @@ class QuadEnv:
             obs["critic_spheres"] = critic_spheres(state, params)
         return obs
 
-    def _scan(self, quad: jax.Array, world: qscen.World, params: EnvParams,
-              perturbed: qperturb.PerturbState | None = None, key: jax.Array | None = None) -> jax.Array:
-        if perturbed is None:
-            return qlidar.scan(
-                quad[0:3], quad[3:6], world.centers, world.radii, world.mask, params.lidar_range_m
-            )
-        d = qlidar.ray_distances(quad[0:3], quad[3:6], world.centers, world.radii, world.mask)
-        d = qperturb.corrupt_distances(key, d, perturbed, params.lidar_range_m)
-        return qlidar.closeness(d, params.lidar_range_m)
-
     def _remember(self, state: EnvState, params: EnvParams) -> dict[str, jax.Array | None]:
         """The memory ring after an agent step: the scan ``state`` observed (taken at ``state.quad``) joins it
         as world-frame points when its agent step is a multiple of ``lidar_memory_stride``."""
@@ -329,12 +458,11 @@ class QuadEnv:
         quad = jnp.zeros(12, jnp.float32).at[0:3].set(pos).at[5].set(qpath.azimuth(d1))
         p_closest = qpath.evaluate(path, u0)[0]
         zero = jnp.zeros((), jnp.float32)
-        perturbed = None
-        if params.perturb is not None:  # keys folded from ``key``: the worlds stay those of the perfect env
-            perturbed = qperturb.sample(jax.random.fold_in(key, 1), params.perturb, params.quad, world.centers,
-                                        path, u0)
-            world = world.replace(centers=qperturb.centers_at(perturbed, zero, params.perturb.sphere_sway_period_s))
-        scan = self._scan(quad, world, params, perturbed, jax.random.fold_in(key, 2))
+        sim_step = jnp.zeros((), jnp.int32)
+        # the perturbations draw from keys folded from ``key``: the worlds stay those of the perfect env
+        perturbation = qperturb.new_episode(params.perturb, key, params.quad, world.centers, path, u0)
+        world = world.replace(centers=perturbation.sphere_centers(world.centers, sim_step, params.quad.dt_s))
+        scan = perturbation.scan_lidar(key, quad, world, params.lidar_range_m)
         past = None
         if params.lidar_history > 1:  # static: before the first step every earlier scan is the first one
             past = jnp.broadcast_to(scan, (params.lidar_memory_steps, *scan.shape))
@@ -351,12 +479,12 @@ class QuadEnv:
             u_path=u0,
             u_follow=u0,
             lidar=scan,
-            sim_step=jnp.zeros((), jnp.int32),
+            sim_step=sim_step,
             agent_step=jnp.zeros((), jnp.int32),
             episode_return=zero,
             path_error_sum=zero,
             scenario_index=index.astype(jnp.int32),
-            perturb=perturbed,
+            perturb=perturbation.state,
             lidar_past=past,
             scan_points=points,
             scan_valid=valid,
@@ -368,101 +496,42 @@ class QuadEnv:
     ) -> tuple[Obs, EnvState, jax.Array, jax.Array, jax.Array, StepInfo]:
         """One agent step without auto-reset (see module docstring)."""
         # the dynamics are deterministic; ``key`` drives only the perturbations (gusts, LiDAR noise)
-        perturbed, pert = state.perturb, params.perturb
-        world = state.world
-        path = world.path
-        end_point = path.waypoints[path.num_waypoints - 1]
-        action = jnp.where(jnp.isfinite(action), action, 0.0)
+        perturbation = qperturb.episode(params.perturb, state.perturb)
+        world, path = state.world, state.world.path
+        # the action places the next waypoint and defines the reference the simulation steps follow
         kind = action_kind(params)
-        offset = kind.apply(state.offset, path, state.u_path, state.u_follow, state.quad[0:3], action, params)
-        r_ca = qreward.collision_avoidance(state.lidar, params.reward)
-        time_limit = jnp.round(world.time_limit_scale * params.max_sim_steps).astype(jnp.int32)
-
-        true_quad = params.quad if perturbed is None else perturbed.quad  # the controller keeps params.quad
-        reach2 = jnp.where(world.mask, jnp.square(world.radii + params.safety_radius_m), -jnp.inf)
-        dt = params.quad.dt_s
-
-        def substep(carry, sub_key):
-            quad, memory, u_path, u_follow, sim_step, alive, acc, gust = carry
-            wind, centers = None, world.centers
-            if perturbed is not None:
-                wind = perturbed.wind + gust
-                gusted = qperturb.gust_step(sub_key, gust, perturbed.gust_mps, dt, pert.gust_tau_s)
-                gust = jnp.where(alive, gusted, gust)
-                centers = qperturb.centers_at(perturbed, (sim_step + 1).astype(jnp.float32) * dt,
-                                              pert.sphere_sway_period_s)
-            u_next, pa, da1, ff, psi_des, speed = kind.follow(offset, path, quad[0:3], u_path, u_follow, params)
-            u_follow = jnp.where(alive, u_next, u_follow)
-            thrust, memory_new = control(quad, pa, da1, ff, memory, params.gains, params.quad, psi_des, speed)
-            quad_new, diverged = safe_step(quad, thrust, true_quad, dt, wind)
-            pos = quad_new[0:3]
-            u_path_new = qpath.closest_u(path, pos, u_path)
-            dist = vec3.norm(qpath.evaluate(path, u_path_new)[0] - pos)
-            # |c - p| - r <= safety  <=>  |c - p|^2 <= (r + safety)^2: no square root per slot (issue 14)
-            rel = centers - pos
-            collided = qlidar.chunked_min(vec3.dot(rel, rel) - reach2) <= 0.0
-            success = (vec3.norm(pos - end_point) < params.success_radius_m) | (
-                (u_path_new >= path.length - params.end_tolerance_m) & (dist <= params.end_offset_max_m)
-            )
-            crashed = collided | diverged
-            r = qreward.step_reward(dist, r_ca, crashed, params.reward)
-            r = r + qreward.progress_reward(u_path_new - u_path, params.reward)
-            quad = jnp.where(alive, quad_new, quad)
-            memory = where_tree(alive, memory_new, memory)
-            u_path = jnp.where(alive, u_path_new, u_path)
-            acc = {
-                "reward": acc["reward"] + jnp.where(alive, r, 0.0),
-                "error": acc["error"] + jnp.where(alive, dist, 0.0),
-                "last_error": jnp.where(alive, dist, acc["last_error"]),
-                "collision": acc["collision"] | (alive & collided),
-                "diverged": acc["diverged"] | (alive & diverged),
-                "success": acc["success"] | (alive & success & ~crashed),
-            }
-            sim_step = sim_step + alive.astype(jnp.int32)
-            alive = alive & ~(crashed | success) & (sim_step < time_limit)
-            return (quad, memory, u_path, u_follow, sim_step, alive, acc, gust), None
-
-        false = jnp.zeros((), bool)
-        acc0 = {
-            "reward": jnp.zeros((), jnp.float32),
-            "error": jnp.zeros((), jnp.float32),
-            "last_error": jnp.zeros((), jnp.float32),
-            "collision": false,
-            "diverged": false,
-            "success": false,
-        }
-        gust0 = None if perturbed is None else perturbed.gust
-        carry0 = (state.quad, state.memory, state.u_path, state.u_follow, state.sim_step, jnp.ones((), bool), acc0,
-                  gust0)
-        sub_keys = None if perturbed is None else jax.random.split(jax.random.fold_in(key, 1), params.sim_substeps)
-        (quad, memory, u_path, u_follow, sim_step, _, acc, gust), _ = jax.lax.scan(
-            substep, carry0, sub_keys, length=params.sim_substeps
-        )
-        scan_key = None
-        if perturbed is not None:  # the spheres where they are now; the gust where it got to
-            world = world.replace(centers=qperturb.centers_at(perturbed, sim_step.astype(jnp.float32) * dt,
-                                                              pert.sphere_sway_period_s))
-            perturbed = perturbed.replace(gust=gust)
-            scan_key = jax.random.fold_in(key, 2)
-        reward = acc["reward"] / params.sim_substeps  # ERRATA: each step's reward / 10, summed
+        action = jnp.where(jnp.isfinite(action), action, 0.0)
+        reference = kind.apply(state.offset, path, state.u_path, state.u_follow, state.quad[0:3], action, params)
+        fixed = SubstepConstants.of(state, kind, reference, params, perturbation)
+        # the simulation steps
+        n = params.sim_substeps
+        carry0 = SubstepCarry.start(state, perturbation)
+        carry, _ = jax.lax.scan(functools.partial(simulation_substep, fixed), carry0, perturbation.substep_keys(key, n),
+                                length=n)
+        totals, quad, sim_step = carry.totals, carry.quad, carry.sim_step
+        # the spheres where they are now (they move only with perturbations)
+        world = world.replace(centers=perturbation.sphere_centers(world.centers, sim_step, params.quad.dt_s))
+        # the agent step's reward and the episode's end
+        reward = totals.reward / n  # ERRATA: each simulation step's reward / 10, summed
         episode_return = state.episode_return + reward
         below_min = episode_return < params.reward.r_min
-        terminated = acc["success"] | acc["collision"] | acc["diverged"] | below_min
-        truncated = ~terminated & (sim_step >= time_limit)
+        ended = totals.success | totals.collision | totals.diverged
+        terminated = ended | below_min
+        truncated = ~terminated & (sim_step >= fixed.time_limit)
         new_state = EnvState(
             world=world,
             quad=quad,
-            memory=memory,
-            offset=offset,
-            u_path=u_path,
-            u_follow=u_follow,
-            lidar=self._scan(quad, world, params, perturbed, scan_key),
+            memory=carry.memory,
+            offset=fixed.reference,
+            u_path=carry.u_path,
+            u_follow=carry.u_follow,
+            lidar=perturbation.scan_lidar(key, quad, world, params.lidar_range_m),
             sim_step=sim_step,
             agent_step=state.agent_step + 1,
             episode_return=episode_return,
-            path_error_sum=state.path_error_sum + acc["error"],
+            path_error_sum=state.path_error_sum + totals.path_error,
             scenario_index=state.scenario_index,
-            perturb=perturbed,
+            perturb=perturbation.after_step(carry.gust),
             lidar_past=None if state.lidar_past is None else jnp.concatenate(
                 [state.lidar[None], state.lidar_past[:-1]], axis=0
             ),
@@ -470,14 +539,14 @@ class QuadEnv:
         )
         obs = self.observe(new_state, params)
         info = StepInfo(
-            success=acc["success"],
-            collision=acc["collision"],
-            diverged=acc["diverged"],
-            below_min_reward=below_min & ~(acc["success"] | acc["collision"] | acc["diverged"]),
+            success=totals.success,
+            collision=totals.collision,
+            diverged=totals.diverged,
+            below_min_reward=below_min & ~ended,
             timeout=truncated,
             done=terminated | truncated,
-            progression=u_path / path.length,
-            path_error=acc["last_error"],  # distance after the last applied sub-step
+            progression=carry.u_path / path.length,
+            path_error=totals.last_path_error,
             ape_m=new_state.path_error_sum / jnp.maximum(sim_step, 1).astype(jnp.float32),
             episode_return=episode_return,
             episode_length=new_state.agent_step,

@@ -4,11 +4,12 @@
 
 - every name is checked against `EnvParams` (its scalar fields; ``quad``, ``gains`` and ``reward``, mappings of
   the nested dataclasses' fields; ``perturb``, `quadjax.worlds.perturb` ranges; ``max_obstacles`` and
-  ``start_noise_m``, which act on the scenarios), and an unknown name is an error that lists the allowed ones;
-- every value is coerced to the Python type of the field's default (int <-> float, NumPy scalars -> Python
-  numbers, lists -> tuples), so that params differing only in values share one compiled program
-  (``lookahead_m=3`` must not retrace the step that ``lookahead_m=5.0`` compiled), and a value of the wrong
-  kind (a string for a number, a number for a flag) is an error naming the field;
+  ``start_noise_m``, which act on the scenarios), and an unknown name is an error that lists the allowed ones
+  (`quadjax.runtime.fields.check_names`);
+- every value is coerced to the Python type of the field's default (`quadjax.runtime.fields.coerce`: int <->
+  float, NumPy scalars -> Python numbers, lists -> tuples), so that params differing only in values share one
+  compiled program (``lookahead_m=3`` must not retrace the step that ``lookahead_m=5.0`` compiled), and a value
+  of the wrong kind (a string for a number, a number for a flag) is an error naming the field;
 - `EnvConfig` is the typed, frozen and hashable form a `quadjax.training.config.TrainConfig` holds: one optional field
   per option, generated from `EnvParams`'s fields (one home for the list of names), ``None`` where the env's
   default applies.
@@ -24,10 +25,9 @@ import types
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
-
 from quadjax.env import reward as qreward
 from quadjax.env.core import EnvParams
+from quadjax.runtime import fields
 from quadjax.sim.params import ControllerGains, QuadParams
 
 #: Options that are mappings of a nested dataclass's fields.
@@ -40,48 +40,13 @@ SCALARS: tuple[str, ...] = tuple(
     if f.name not in ("scenarios", "scenario_weights", *NESTED, "perturb")
 )
 NAMES: tuple[str, ...] = (*SCALARS, *NESTED, *SPECIAL)
-_DEFAULTS = {f.name: f.default for f in dataclasses.fields(EnvParams)}
+_DEFAULTS = fields.defaults(EnvParams)
 _SPECIAL_DEFAULTS: dict[str, Any] = {"max_obstacles": 0, "start_noise_m": 0.0}  # their kinds (int, float)
 
 
-def _coerce(value: Any, default: Any) -> Any:
-    def one(v, d):
-        if isinstance(v, np.generic):
-            v = v.item()
-        if isinstance(d, float) and isinstance(v, int) and not isinstance(v, bool):
-            return float(v)
-        if isinstance(d, int) and not isinstance(d, bool) and isinstance(v, float) and v.is_integer():
-            return int(v)
-        return v
-
-    if isinstance(value, (list, tuple)):  # lists -> tuples, element-wise for a tuple default
-        value = tuple(value)
-        if isinstance(default, tuple) and len(default) == len(value):
-            return tuple(one(v, d) for v, d in zip(value, default, strict=True))
-        return value
-    return one(value, default)
-
-
-def check_kind(where: str, value: Any, default: Any) -> None:
-    """ValueError naming ``where`` if ``value`` (coerced) is not of the default's kind: a flag for a bool, an
-    integer for an int, a number for a float, a string for a str, a sequence of numbers for a tuple."""
-    def number(v):
-        return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-    if isinstance(default, bool):
-        ok, kind = isinstance(value, bool), "true or false"
-    elif isinstance(default, int):
-        ok, kind = isinstance(value, int) and not isinstance(value, bool), "an integer"
-    elif isinstance(default, float):
-        ok, kind = number(value), "a number"
-    elif isinstance(default, str):
-        ok, kind = isinstance(value, str), "a string"
-    elif isinstance(default, tuple):
-        ok, kind = isinstance(value, tuple) and all(number(v) for v in value), "a list of numbers"
-    else:
-        return
-    if not ok:
-        raise ValueError(f"{where} = {value!r}: expected {kind}")
+def _default(name: str) -> Any:
+    """The default whose kind a value of option ``name`` takes."""
+    return _SPECIAL_DEFAULTS[name] if name in _SPECIAL_DEFAULTS else _DEFAULTS[name]
 
 
 def _nested(name: str, value: Any) -> dict[str, Any]:
@@ -90,23 +55,15 @@ def _nested(name: str, value: Any) -> dict[str, Any]:
         return {f.name: getattr(value, f.name) for f in dataclasses.fields(cls)}
     if not isinstance(value, Mapping):
         raise ValueError(f"{name} = {value!r}: expected a mapping of {cls.__name__} fields to values")
-    fields = {f.name: f.default for f in dataclasses.fields(cls)}
-    bad = set(value) - set(fields)
-    if bad:
-        raise ValueError(f"unknown {name} option(s) {sorted(bad)}; allowed: {', '.join(sorted(fields))}")
-    out = {}
-    for key, v in value.items():
-        out[key] = _coerce(v, fields[key])
-        check_kind(f"{name}.{key}", out[key], fields[key])
-    return out
+    defaults = fields.defaults(cls)
+    fields.check_names(value, defaults, f"{name} option")
+    return {key: fields.coerce(f"{name}.{key}", v, defaults[key]) for key, v in value.items()}
 
 
 def normalize(options: Mapping[str, Any]) -> dict[str, Any]:
     """The options checked by name and kind and coerced (module docstring); nested ones as plain dicts of their
     fields, ``perturb`` as given (`quadjax.worlds.perturb.from_dict` checks it)."""
-    unknown = set(options) - set(NAMES)
-    if unknown:
-        raise ValueError(f"unknown environment option(s) {sorted(unknown)}; allowed: {', '.join(sorted(NAMES))}")
+    fields.check_names(options, NAMES, "environment option")
     out: dict[str, Any] = {}
     for name, value in options.items():
         if name in NESTED:
@@ -114,9 +71,7 @@ def normalize(options: Mapping[str, Any]) -> dict[str, Any]:
         elif name == "perturb":
             out[name] = value
         else:
-            default = _SPECIAL_DEFAULTS[name] if name in _SPECIAL_DEFAULTS else _DEFAULTS[name]
-            out[name] = _coerce(value, default)
-            check_kind(name, out[name], default)
+            out[name] = fields.coerce(name, value, _default(name))
     return out
 
 
@@ -183,8 +138,7 @@ class _EnvConfigMethods:
 
     def get(self, name: str, default: Any = None) -> Any:
         """The option's value, or ``default`` where it is not set (ValueError for a name that is no option)."""
-        if name not in NAMES:
-            raise ValueError(f"{name!r} is not an environment option; allowed: {', '.join(sorted(NAMES))}")
+        fields.check_name(name, NAMES, "an environment option")
         value = getattr(self, name)
         return default if value is None else value
 
@@ -196,8 +150,7 @@ def _thaw_nested(value: Any) -> Any:
 def _option_type(name: str) -> Any:
     if name in NESTED or name == "perturb":
         return Mapping[str, Any] | None
-    default = _SPECIAL_DEFAULTS[name] if name in _SPECIAL_DEFAULTS else _DEFAULTS[name]
-    return type(default) | None
+    return type(_default(name)) | None
 
 
 #: The typed environment options of a training config: ``EnvConfig(action="spherical", reward={...})`` or

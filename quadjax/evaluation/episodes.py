@@ -9,7 +9,6 @@ as on one device.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import jax
@@ -17,21 +16,10 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh
 
+from quadjax.agents.policy import Policy, PolicyFn, call_policy  # noqa: F401  (re-exported)
 from quadjax.env.core import EnvParams, QuadEnv
 from quadjax.env.spaces import ACTION_SPACE
 from quadjax.runtime import devices as qdev
-
-# policy(obs_batch, key) -> actions (N, 2). A *privileged* policy (attribute ``privileged = True``, e.g. the
-# planner of `quadjax.agents.planner`) is called as policy(obs_batch, key, env_states, env_params):
-# it may read the world.
-PolicyFn = Callable[..., jax.Array]
-
-
-def call_policy(policy: PolicyFn, obs: dict[str, jax.Array], key: jax.Array, states, params) -> jax.Array:
-    """``policy(obs, key)``, or ``policy(obs, key, states, params)`` for a privileged policy."""
-    if getattr(policy, "privileged", False):
-        return policy(obs, key, states, params)
-    return policy(obs, key)
 
 OUTCOME_KEYS = (
     "success",

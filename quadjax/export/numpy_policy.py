@@ -8,7 +8,7 @@ beside ``DIR/policy.npz``; on a flight computer only NumPy is needed:
     weights = load("policy.npz")
     action, offset_m = act(weights, lidar, nav)   # lidar (N, 15, 15) closeness, nav (N, 12)
 
-Inputs (batch N first; see ``docs/deployment.md`` for how a flight computer computes them):
+Inputs (batch N first; see ``docs/how-to/export.md`` for how a flight computer computes them):
 
 * ``lidar`` (N, rows, cols) float32: closeness 1 - d / d_max in [0, 1] of the body-frame scan, rows = elevations
   -90 ... +90 deg, columns = azimuths -180 + 24 k deg (thesis eq 3.30);

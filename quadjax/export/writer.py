@@ -8,7 +8,7 @@ observation normalisation with the run's statistics, the LiDAR encoder (thesis F
 strided convolutions, optional dense layer), the actor MLP, the Gaussian's mean clipped to [-1, 1], and the
 action scaling to metres (eq 3.26-3.27). The critic and the log-std stay behind. Inputs and outputs (names,
 shapes, units, frames) are documented in the ONNX graph itself and in `quadjax.export.numpy_policy`; what the flight
-computer must compute is in ``docs/deployment.md``.
+computer must compute is in ``docs/how-to/export.md``.
 
 The ONNX graph is built directly from the weights with the ONNX project's own ``onnx.helper`` API (opset 17),
 node for node the NumPy reference of `quadjax.export.numpy_policy`, rather than traced with jax2onnx: the network is
@@ -57,7 +57,7 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
     file, or ``default`` for the shipped policy), in the layout `quadjax.export.numpy_policy` reads."""
     from quadjax.policies import DEFAULT_POLICY
     from quadjax.training.checkpoint import load_policy
-    from quadjax.training.ppo import make_env
+    from quadjax.training.task import make_env
 
     path = DEFAULT_POLICY if str(source) == "default" else Path(source)
     loaded = load_policy(path)  # CheckpointError for a missing or unreadable file
@@ -234,7 +234,7 @@ def build_onnx(arrays: dict[str, np.ndarray], meta: dict[str, Any]):
         helper.make_tensor_value_info(name, TensorProto.FLOAT, ["N", meta["action_dim"]], meta["physical_doc"]),
     ]
     graph = helper.make_graph(nodes, "quadjax_actor", inputs, outputs, inits,
-                              doc_string="quadjax deterministic actor (thesis 3.3.3); see docs/deployment.md")
+                              doc_string="quadjax deterministic actor (thesis 3.3.3); see docs/how-to/export.md")
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)], producer_name="quadjax",
                               doc_string=__doc__.split("\n\n")[0])
     model.ir_version = 8  # readable by every onnxruntime since 1.10

@@ -7,15 +7,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from quadjax.agents.planner import TEACHERS
-from quadjax.evaluation.episodes import PolicyFn, zero_policy
+from quadjax.agents.policy import Policy, PolicyFn
+from quadjax.env.construct import observation_options
+from quadjax.evaluation.episodes import zero_policy
 
 PACKAGE_POLICY_DIR = Path(__file__).resolve().parent
 DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
-#: Policies shipped in the package, by ``--policy`` name: "spherical", the default (issue 11's session-15 student in
-#: the spherical waypoint action, `configs/default.yaml` = `configs/spherical_dagger_half.yaml`, seed 1), and
-#: "offset", the default of sessions 9-14 in the thesis's waypoint-offset action (`configs/dagger_clutter_13m.yaml`,
-#: seed 2; RESULTS.md).
+#: Policies shipped in the package, by ``--policy`` name: "spherical", the default (the spherical waypoint action,
+#: trained with `configs/default.yaml`, seed 1), and "offset", in the thesis's waypoint-offset action (trained with
+#: `configs/offset_dagger.yaml`, seed 2). Their results: RESULTS.md.
 PACKAGED_POLICIES = {"spherical": DEFAULT_POLICY, "offset": PACKAGE_POLICY_DIR / "offset"}
 
 # Thesis Table 4.1 (controller), 4.2 (standard) and 4.3 (unseen); rates as fractions, None = not reported.
@@ -33,17 +33,14 @@ THESIS_RESULTS: dict[str, dict[str, float | None]] = {
 }
 
 
-#: ``--policy`` names that are not files: the baselines, the privileged upper bound ("planner", the "full"
-#: teacher) and ``planner-<preset>`` for the other distillation teachers of `quadjax.agents.planner.TEACHERS`.
-PLANNER_PRESETS = {f"planner-{name}": name for name in TEACHERS if name != "full"}
-NAMED_POLICIES = ("zero", "controller", "reactive", "planner", *PLANNER_PRESETS, "default", *PACKAGED_POLICIES)
+#: ``--policy`` names that are not files: the baselines and the privileged upper bound ("planner").
+NAMED_POLICIES = ("zero", "controller", "reactive", "planner", "default", *PACKAGED_POLICIES)
 
 
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
     """Resolve ``--policy``: None (shipped default), 'zero'/'controller', 'reactive' (LiDAR heuristic,
     `quadjax.agents.reactive`), 'planner' (privileged, `quadjax.agents.planner`), a name of
-    `PACKAGED_POLICIES` (another policy
-    shipped in the package), a run directory or a checkpoint; 'default' names the shipped default (as for
+    `PACKAGED_POLICIES` (another policy shipped in the package), a run directory or a checkpoint; 'default' names the shipped default (as for
     ``python -m quadjax.export default``)."""
     if spec == "default" and not Path(spec).exists():  # a local directory of that name wins
         spec = None
@@ -57,12 +54,6 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
         from quadjax.agents.planner import make_planner_policy
 
         return "planner (privileged, knows the spheres)", make_planner_policy()
-    if spec in PLANNER_PRESETS:
-        from quadjax.agents.planner import make_planner_policy
-
-        preset = PLANNER_PRESETS[spec]
-        what = "only the spheres the scan hits" if preset == "visible" else f"teacher preset {preset!r}"
-        return f"planner (privileged, {what})", make_planner_policy(TEACHERS[preset])
     packaged = spec in PACKAGED_POLICIES and not Path(spec).exists()  # a local directory of that name wins
     path = DEFAULT_POLICY if spec is None else (PACKAGED_POLICIES[spec] if packaged else Path(spec))
     if not path.exists():
@@ -77,9 +68,6 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
 
     loaded = load_policy(path)
     name = "shipped default" if spec is None else (f"shipped {spec}" if packaged else str(spec))
-    fn = loaded.deterministic_policy_fn()
-    # What the policy observes beyond the thesis's scan (its LiDAR history): every evaluation env needs it.
-    from quadjax.env.core import observation_options
-
-    fn.env_options = observation_options(loaded.config.env_overrides)  # type: ignore[attr-defined]
-    return name, fn
+    # what the policy observes beyond the thesis's scan (its LiDAR history) and what its actions mean
+    options = observation_options(loaded.config.env_overrides)
+    return name, Policy(loaded.deterministic_policy_fn(), env_options=options)

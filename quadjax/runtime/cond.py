@@ -3,9 +3,9 @@
 Under `jax.vmap` with a batched predicate, `jax.lax.cond` becomes a `select`: both branches run for every batch
 element, every time. The environment's auto-reset (`quadjax.env.QuadEnv.batch_step`: generate new worlds only
 when some environment finished) and the trainer's bootstrap value of final observations are such conds; with
-the seeds of one training program vmapped (`train.py --num-seeds K`), the world generation of 64 environments
-then ran at every agent step, and three vmapped seeds stepped their environments 8-10x slower per agent step
-than one seed alone (`results/issue14/s21/ab_seeds_teacher.txt`).
+the seeds of one training program vmapped (`train.py --num-seeds K`), a plain cond would run the world
+generation of 64 environments at every agent step, and three vmapped seeds would step their environments 8-10x
+slower per agent step than one seed alone (measured on the development machine).
 
 `any_cond(pred, true_fn, false_fn, *operands)` is ``lax.cond(pred, true_fn, false_fn, *operands)`` for one
 element; vmapped with a batched predicate it runs ``true_fn`` (vmapped, for the whole batch) when the predicate

@@ -1,4 +1,4 @@
-"""Traced programs kept on disk, so that a rerun skips Python tracing (issue 14, docs/performance.md "Session 18").
+"""Traced programs kept on disk, so that a rerun skips Python tracing (docs/performance.md).
 
 JAX's persistent compilation cache skips XLA's compilation on a rerun, but not the tracing and lowering that
 come before it: for the default training update that is ~6.5 s of Python of a ~15 s start-up. `compile_cached`

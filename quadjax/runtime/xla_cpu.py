@@ -1,4 +1,4 @@
-"""The XLA:CPU option quadjax sets before JAX starts its backend (issue 14, docs/performance.md).
+"""The XLA:CPU option quadjax sets before JAX starts its backend (docs/performance.md).
 
 jaxlib 0.10's CPU compiler hands some operations to the YNNPACK library by default, reductions among them.
 quadjax's programs are full of reductions over tiny axes of a vmapped batch (3-vector dot products and norms

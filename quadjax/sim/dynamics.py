@@ -27,7 +27,7 @@ def rotation_matrix(euler: jax.Array) -> jax.Array:
 def _rows_times(rows, v: jax.Array) -> jax.Array:
     """(3,) matrix-vector product of a 3 x 3 matrix given as nested tuples of scalars, written out as products
     and sums: under vmap, a batch of tiny matrices built and multiplied as arrays costs XLA:CPU concatenations
-    and a batched dot thunk, while these scalar expressions fuse into the surrounding loop (issue 14)."""
+    and a batched dot thunk, while these scalar expressions fuse into the surrounding loop."""
     return jnp.stack([r[0] * v[0] + r[1] * v[1] + r[2] * v[2] for r in rows])
 
 

@@ -48,8 +48,8 @@ def chunked_min(x: jax.Array, nan_free: bool = False, chunk: int = MIN_CHUNK) ->
     """``jnp.min(x, axis=-1, initial=inf)``, the same numbers, computed as the elementwise minimum of groups of
     ``chunk`` entries and then a minimum over ``chunk``. XLA:CPU rewrites a reduction over more than 32 entries
     into a reduce-window and a reduce that no longer fuse with the elementwise work producing ``x`` (and folds
-    a reduction of a reshape back into one): for the LiDAR over 128 sphere slots that wrote the (rays, slots)
-    array out and read it back (issue 14). A minimum is exact in any order.
+    a reduction of a reshape back into one): for the LiDAR over 128 sphere slots a plain minimum writes the
+    (rays, slots) array out and reads it back. A minimum is exact in any order.
 
     ``nan_free=True`` promises that ``x`` holds no NaN: the groups are then combined by compare-and-select,
     which compiles to one vector minimum instruction, where XLA's NaN-propagating minimum takes three more
@@ -103,7 +103,7 @@ def _expand_distinct(d: jax.Array) -> jax.Array:
 def _projections(rel: jax.Array, dirs: np.ndarray) -> jax.Array:
     """(R, K) projections b of body-frame points ``rel`` (3 components, K) on the rays ``dirs`` (R, 3)."""
     # broadcast products: a dot here is a separate XLA:CPU thunk that writes the (R, K) array out, where these
-    # products fuse into the loop that reduces it (issue 14)
+    # products fuse into the loop that reduces it
     return dirs[:, 0:1] * rel[0] + dirs[:, 1:2] * rel[1] + dirs[:, 2:3] * rel[2]
 
 
@@ -111,7 +111,7 @@ def _sq_clearance(rel: jax.Array, radii: jax.Array, mask: jax.Array) -> jax.Arra
     """(K,) c2 = |oc|^2 - r^2 of body-frame centres ``rel`` (3 components, K): <= 0 inside a sphere, inf for an
     empty slot (so no ray hits it). Written as a sum over a stacked axis rather than as the plain expression: the
     same sum, and XLA:CPU then compiles `ray_distances`' pair loop about 1.2x faster (16 and 128 slots,
-    `scripts/trace_fusions.py`; docs/performance.md "Session 19")."""
+    `scripts/trace_fusions.py`; docs/performance.md)."""
     return jnp.sum(jnp.stack([rel[0] * rel[0], rel[1] * rel[1], rel[2] * rel[2],
                               jnp.where(mask, -(radii**2), jnp.inf)]), axis=0)
 
@@ -135,7 +135,7 @@ def ray_distances(
     """Distance along each ray to the first sphere surface, (15, 15); ``inf`` where nothing is hit.
 
     The minimum over spheres of `ray_sphere_distances` (the same up to float32 rounding of differently fused
-    products) with less work per (ray, sphere) pair (issue 14): t = b - sqrt(b^2 - c2) is kept where t >= 0.
+    products) with less work per (ray, sphere) pair: t = b - sqrt(b^2 - c2) is kept where t >= 0.
     That one compare is the whole hit test for a sphere outside the quadcopter (c2 > 0): a line that misses it
     gives sqrt of a negative number, NaN, which fails the compare; a sphere behind (b < 0) gives t <= b < 0;
     and for b >= 0, sqrt of the rounded b^2 - c2 <= b^2 is at most |b| (sqrt is monotone and exact on b^2), so
@@ -148,7 +148,7 @@ def ray_distances(
     inside = chunked_min(jnp.where(mask & (c2 <= 0.0), 0.0, jnp.inf))  # 0 inside some sphere, else inf
     t = b - jnp.sqrt(b * b - c2[None, :])
     t = jnp.where(t >= 0.0, t, jnp.inf)
-    # groups of 8 for 16 slots, of 16 above: the grouping LLVM vectorises best at each size (session 19)
+    # groups of 8 for 16 slots, of 16 above: the grouping LLVM vectorises best at each size (scripts/trace_fusions.py)
     chunk = 8 if t.shape[-1] <= MIN_CHUNK else MIN_CHUNK
     return _expand_distinct(jnp.minimum(chunked_min(t, nan_free=True, chunk=chunk), inside))
 

@@ -3,63 +3,19 @@
 Parameters are `flax.struct` dataclasses whose numeric fields are pytree leaves, so they can be passed
 through `jax.jit` and even vmapped over (domain randomisation). `create(**overrides)` / `validate()` check
 every concrete field and raise a `ValueError` naming the field and its allowed range, before anything is
-traced or compiled.
+traced or compiled. The range checks are `quadjax.runtime.fields.check_range` / ``check_length`` (importable from
+here too).
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-import numpy as np
 from flax import struct
 
+from quadjax.runtime.fields import check_length, check_range, is_concrete_number
+
 Vec3 = tuple[float, float, float]
-
-
-def _is_concrete_number(value: Any) -> bool:
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value.item()
-    if isinstance(value, np.generic):
-        value = value.item()
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def check_range(
-    owner: str,
-    name: str,
-    value: Any,
-    low: float | None = None,
-    high: float | None = None,
-    low_inclusive: bool = True,
-    high_inclusive: bool = True,
-) -> None:
-    """Raise `ValueError` naming ``owner.name`` if a concrete number lies outside [low, high].
-
-    Non-concrete values (tracers, arrays) are not checked: validation happens at construction time on the
-    host, never inside traced code.
-    """
-    values = value if isinstance(value, (tuple, list)) else (value,)
-    for v in values:
-        if not _is_concrete_number(v):
-            continue
-        v = float(np.asarray(v))
-        bad = not math.isfinite(v)
-        if low is not None:
-            bad |= v < low if low_inclusive else v <= low
-        if high is not None:
-            bad |= v > high if high_inclusive else v >= high
-        if bad:
-            lo = "-inf" if low is None else f"{low:g}"
-            hi = "inf" if high is None else f"{high:g}"
-            lb = "[" if low_inclusive else "("
-            hb = "]" if high_inclusive else ")"
-            raise ValueError(f"{owner}.{name} = {value!r} is out of range: allowed {lb}{lo}, {hi}{hb}")
-
-
-def check_length(owner: str, name: str, value: Any, length: int) -> None:
-    if isinstance(value, (tuple, list)) and len(value) != length:
-        raise ValueError(f"{owner}.{name} must have {length} entries, got {len(value)}")
 
 
 @struct.dataclass
@@ -98,7 +54,7 @@ class QuadParams:
         check_range(o, "linear_drag", self.linear_drag, 0.0, None)
         check_range(o, "rotational_drag", self.rotational_drag, 0.0, None)
         lo, hi = self.thrust_min_n, self.thrust_max_n
-        if _is_concrete_number(lo) and _is_concrete_number(hi) and lo >= hi:
+        if is_concrete_number(lo) and is_concrete_number(hi) and lo >= hi:
             raise ValueError(
                 f"QuadParams.thrust_min_n = {lo!r} must be < thrust_max_n = {hi!r} (allowed: min < max)"
             )

@@ -51,7 +51,7 @@ def segment_table(waypoints: jax.Array, u: jax.Array, a: jax.Array, b: jax.Array
     an empty padded segment) and the two quadratics blended there (j = clip(k, 1, n - 2) and clip(k + 1, 1,
     n - 2), eq 2.25), so that an evaluation gathers one row instead of ten separate values: under vmap each
     gather is its own XLA:CPU thunk, and at 64 environments a simulation step is bound by the number of thunks,
-    not by arithmetic (issue 14). The inverse turns the membership's division into a product, which XLA
+    not by arithmetic (docs/performance.md). The inverse turns the membership's division into a product, which XLA
     repeats in every fusion that needs it instead of computing a divide in a fusion of its own."""
     capacity = waypoints.shape[0]
     k = jnp.arange(capacity)
@@ -195,7 +195,7 @@ def _newton(eval_fn, position: jax.Array, u: jax.Array, lo, hi, iterations: int)
 
     def body(_, u):
         # one nested jvp gives P, P' (its primal) and P'' (its tangent): the path is gathered and evaluated
-        # once per step, where a jvp for (P, P') beside another for P'' traced the evaluation twice (issue 14)
+        # once per step, where a jvp for (P, P') beside another for P'' would trace the evaluation twice
         (pos, d1), (_, d2) = jax.jvp(pos_d1_fn, (u,), (jnp.ones_like(u),))
         r = pos - position
         g = jnp.dot(r, d1)
@@ -211,7 +211,7 @@ def _newton(eval_fn, position: jax.Array, u: jax.Array, lo, hi, iterations: int)
 def nearest_sample(us: jax.Array, d2: jax.Array) -> jax.Array:
     """``us[argmin(d2)]`` for a handful of samples (the first of equal minima), as a chain of comparisons and
     selects: under vmap XLA:CPU runs an argmin (a reduction over (value, index) pairs) several times slower
-    than these elementwise operations, which fuse with their neighbours (issue 14)."""
+    than these elementwise operations, which fuse with their neighbours."""
     best_u, best_d = us[0], d2[0]
     for i in range(1, us.shape[0]):
         better = d2[i] < best_d

@@ -1,4 +1,4 @@
-"""3-vector arithmetic written out by component (issue 14, docs/performance.md "Session 18").
+"""3-vector arithmetic written out by component (docs/performance.md).
 
 Under vmap a batch of 3-vectors is an (N, 3) array, and ``jnp.dot``, ``jnp.sum(..., -1)`` or ``jnp.linalg.norm``
 over its last axis is a reduction: XLA:CPU makes each reduction the root of its own loop (a separate thunk,

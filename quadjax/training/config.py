@@ -3,6 +3,9 @@
 Defaults are the thesis's (Table 3.3, section 3.3.3, ERRATA "Training budget"), except where a field notes
 otherwise. Every value is checked on the host by `TrainConfig.validate()` -- unknown fields, wrong types and
 out-of-range values raise `ConfigError` naming each offending field -- before anything is traced or compiled.
+Values are coerced and checked with `quadjax.runtime.fields`, the rules the environment options
+(`quadjax.env.options`) and the perturbation ranges (`quadjax.worlds.perturb`) use too; `validate` runs one
+group of checks per concern (sizes, distillation, PPO, network, scenario).
 
 Budgets count *agent* steps (one action = 10 simulation steps): the thesis's 65,000,000 simulation steps are
 ``total_steps: 6_500_000``.
@@ -19,8 +22,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
-import math
-import typing
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -29,6 +30,7 @@ import yaml
 
 from quadjax import registry
 from quadjax.errors import ConfigError
+from quadjax.runtime import fields
 
 if TYPE_CHECKING:
     from quadjax.env.options import EnvConfig
@@ -162,203 +164,161 @@ class TrainConfig:
 
     def validate(self) -> TrainConfig:
         """Check every field; raise `ConfigError` listing all problems. Returns self."""
-        problems: list[str] = []
+        problems = fields.Problems(self)
+        self._check_sizes(problems)
+        self._check_distillation(problems)
+        self._check_ppo(problems)
+        self._check_network(problems)
+        self._check_scenario(problems)
+        problems.finite(*FINITE_FIELDS)
+        problems.raise_any("invalid training config")
+        return self
 
-        def need(ok: bool, name: str, message: str) -> None:
-            if not ok:
-                problems.append(f"{name} = {getattr(self, name)!r}: {message}")
-
-        need(0 <= self.seed < 10_000, "seed", "must be in [0, 10000) (evaluation seeds start at 10000)")
+    def _check_sizes(self, p: fields.Problems) -> None:
+        """The seed, the batch (envs, steps, epochs, minibatches) and the run-control counts."""
+        p.within("seed", 0, 10_000, high_inclusive=False, note="(evaluation seeds start at 10000)")
         for name in ("num_envs", "num_steps", "num_epochs", "num_minibatches", "updates_per_chunk"):
-            need(getattr(self, name) >= 1, name, "must be >= 1")
-        need(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0 (0: only at the end)")
-        need(self.eval_every >= 0, "eval_every", "must be >= 0 (0: no evaluation during training)")
-        need(1 <= self.eval_episodes <= 4096, "eval_episodes", "must be in [1, 4096]")
+            p.at_least(name, 1)
+        p.at_least("checkpoint_every", 0, note="(0: only at the end)")
+        p.at_least("eval_every", 0, note="(0: no evaluation during training)")
+        p.within("eval_episodes", 1, 4096)
         if self.num_envs >= 1 and self.num_steps >= 1:
-            need(
-                self.total_steps >= self.batch_size,
-                "total_steps",
-                f"must be >= num_envs * num_steps = {self.batch_size} (one update)",
-            )
+            p.need(self.total_steps >= self.batch_size, "total_steps",
+                   f"must be >= num_envs * num_steps = {self.batch_size} (one update)")
             if self.num_minibatches >= 1:
-                need(
-                    self.batch_size % self.num_minibatches == 0,
-                    "num_minibatches",
-                    f"must divide num_envs * num_steps = {self.batch_size}",
-                )
-        need(0.0 <= self.bc_coef <= 1000.0, "bc_coef", "must be in [0, 1000]")
-        need(0.0 <= self.bc_coef_final <= 1000.0, "bc_coef_final", "must be in [0, 1000]")
-        need(0.0 < self.bc_anneal_fraction <= 1.0, "bc_anneal_fraction", "must be in (0, 1]")
-        need(1 <= self.bc_labels <= 1_000_000, "bc_labels", "must be in [1, 1000000]")
-        need(0.0 < self.bc_label_floor <= 1000.0, "bc_label_floor", "must be in (0, 1000]")
+                p.need(self.batch_size % self.num_minibatches == 0, "num_minibatches",
+                       f"must divide num_envs * num_steps = {self.batch_size}")
+
+    def _check_distillation(self, p: fields.Problems) -> None:
+        """Distillation from the privileged planner: coefficients, labels, the DAgger buffer, the teacher, and an
+        action kind the planner can label."""
+        p.within("bc_coef", 0.0, 1000.0)
+        p.within("bc_coef_final", 0.0, 1000.0)
+        p.within("bc_anneal_fraction", 0.0, 1.0, low_inclusive=False)
+        p.within("bc_labels", 1, 1_000_000)
+        p.within("bc_label_floor", 0.0, 1000.0, low_inclusive=False)
         if self.num_steps >= 1 and self.num_envs >= 1:
             per_update = self.bc_envs_per_step * self.num_steps
-            need(self.bc_buffer == 0 or per_update <= self.bc_buffer <= 10_000_000, "bc_buffer",
-                 f"must be 0 (off) or in [{per_update}, 10000000]: at least the labels of one update "
-                 f"(ceil(bc_labels / num_steps) * num_steps)")
-        need(1 <= self.bc_buffer_batch <= 1_000_000, "bc_buffer_batch", "must be in [1, 1000000]")
-        need(0.0 <= self.bc_hard_weight <= 100.0, "bc_hard_weight", "must be in [0, 100]")
+            p.need(self.bc_buffer == 0 or per_update <= self.bc_buffer <= 10_000_000, "bc_buffer",
+                   f"must be 0 (off) or in [{per_update}, 10000000]: at least the labels of one update "
+                   f"(ceil(bc_labels / num_steps) * num_steps)")
+        p.within("bc_buffer_batch", 1, 1_000_000)
+        p.within("bc_hard_weight", 0.0, 100.0)
         from quadjax.agents.planner import TEACHERS  # the one list of teacher presets
 
-        need(self.bc_teacher in TEACHERS, "bc_teacher", f"must be one of {tuple(TEACHERS)}")
-        if self.bc_candidates:
-            need(TEACHERS[self.bc_teacher].has_corner_set, "bc_candidates",
-                 "needs a quadrant teacher (bc_teacher with corner_tolerance_m > 0, the bottleneck objective and "
-                 f"no escape), e.g. 'quadrant'; bc_teacher is {self.bc_teacher!r}")
+        p.one_of("bc_teacher", TEACHERS)
+        if self.bc_candidates and self.bc_teacher in TEACHERS:
+            p.need(TEACHERS[self.bc_teacher].has_corner_set, "bc_candidates",
+                   "needs a quadrant teacher (bc_teacher with corner_tolerance_m > 0, the bottleneck objective and "
+                   f"no escape), e.g. 'quadrant'; bc_teacher is {self.bc_teacher!r}")
         action = self.env_overrides.get("action", "offset")
         if (self.bc_coef > 0.0 or self.bc_coef_final > 0.0) and action in registry.ACTIONS:
-            need(hasattr(registry.resolve(registry.ACTIONS, action, "action"), "toward"), "bc_coef",
-                 f"must be 0 (with bc_coef_final) with env_overrides.action = {action!r}: the planner labels an "
-                 "action kind through its `toward` (the action toward a displaced lookahead point), which this "
-                 "kind does not define")
-        need(0.0 < self.learning_rate <= 1.0, "learning_rate", "must be in (0, 1]")
-        need(self.lr_schedule in LR_SCHEDULES, "lr_schedule", f"must be one of {LR_SCHEDULES}")
-        need(0.0 < self.adam_eps <= 1.0, "adam_eps", "must be in (0, 1]")
-        need(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
-        need(0.0 <= self.gae_lambda <= 1.0, "gae_lambda", "must be in [0, 1]")
-        need(0.0 < self.clip_eps < 1.0, "clip_eps", "must be in (0, 1)")
-        need(self.value_clip_eps > 0.0, "value_clip_eps", "must be > 0")
-        need(self.vf_coef >= 0.0, "vf_coef", "must be >= 0")
-        need(self.ent_coef >= 0.0, "ent_coef", "must be >= 0")
-        need(self.max_grad_norm > 0.0, "max_grad_norm", "must be > 0")
-        need(self.reward_scale > 0.0, "reward_scale", "must be > 0")
-        need(self.obs_norm in OBS_NORM_MODES, "obs_norm", f"must be one of {OBS_NORM_MODES}")
-        need(self.obs_clip > 0.0, "obs_clip", "must be > 0")
-        need(
-            len(self.conv_features) >= 1 and all(c >= 1 for c in self.conv_features),
-            "conv_features",
-            "needs at least one layer, each with >= 1 channel",
-        )
-        need(self.conv_kernel >= 1 and self.conv_kernel % 2 == 1, "conv_kernel", "must be odd and >= 1")
-        need(1 <= self.conv_stride <= 15, "conv_stride", "must be in [1, 15]")
-        need(self.encoder_features >= 0, "encoder_features", "must be >= 0 (0: no dense layer)")
-        need(self.encoder in registry.ENCODERS, "encoder", f"must be one of {tuple(registry.ENCODERS)}")
+            p.need(hasattr(registry.resolve(registry.ACTIONS, action, "action"), "toward"), "bc_coef",
+                   f"must be 0 (with bc_coef_final) with env_overrides.action = {action!r}: the planner labels an "
+                   "action kind through its `toward` (the action toward a displaced lookahead point), which this "
+                   "kind does not define")
+
+    def _check_ppo(self, p: fields.Problems) -> None:
+        """The optimiser, the PPO losses, and observation normalisation."""
+        p.within("learning_rate", 0.0, 1.0, low_inclusive=False)
+        p.one_of("lr_schedule", LR_SCHEDULES)
+        p.within("adam_eps", 0.0, 1.0, low_inclusive=False)
+        p.within("gamma", 0.0, 1.0)
+        p.within("gae_lambda", 0.0, 1.0)
+        p.within("clip_eps", 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+        p.at_least("value_clip_eps", 0.0, strict=True)
+        p.at_least("vf_coef", 0.0)
+        p.at_least("ent_coef", 0.0)
+        p.at_least("max_grad_norm", 0.0, strict=True)
+        p.at_least("reward_scale", 0.0, strict=True)
+        p.one_of("obs_norm", OBS_NORM_MODES)
+        p.at_least("obs_clip", 0.0, strict=True)
+
+    def _check_network(self, p: fields.Problems) -> None:
+        """The LiDAR encoder (and the observation it needs), the actor and critic widths, the activation."""
+        p.need(len(self.conv_features) >= 1 and all(c >= 1 for c in self.conv_features), "conv_features",
+               "needs at least one layer, each with >= 1 channel")
+        p.need(self.conv_kernel >= 1 and self.conv_kernel % 2 == 1, "conv_kernel", "must be odd and >= 1")
+        p.within("conv_stride", 1, 15)
+        p.at_least("encoder_features", 0, note="(0: no dense layer)")
+        p.one_of("encoder", registry.ENCODERS)
         if self.encoder in registry.ENCODERS and self.encoder_options:
-            allowed = registry.option_names(registry.resolve(registry.ENCODERS, self.encoder))
-            unknown = sorted(set(self.encoder_options) - set(allowed))
-            need(not unknown, "encoder_options", f"unknown option(s) {unknown} for encoder {self.encoder!r}; "
-                 f"allowed: {', '.join(allowed)}")
+            p.names("encoder_options", self.encoder_options,
+                    registry.option_names(registry.resolve(registry.ENCODERS, self.encoder)), "option",
+                    detail=f" for encoder {self.encoder!r}", sort=False)
         for option, off in (("lidar_history", 1), ("lidar_memory", 0)):  # what puts "lidar_past" in the obs
             value = self.env_overrides.get(option, off)
-            need(value == off or self.encoder == "cnn", "encoder",
-                 f"must be 'cnn' with env_overrides.{option} = {value} (the other encoders take one scan)")
+            p.need(value == off or self.encoder == "cnn", "encoder",
+                   f"must be 'cnn' with env_overrides.{option} = {value} (the other encoders take one scan)")
         for name in ("actor_hidden", "critic_hidden"):
-            need(all(w >= 1 for w in getattr(self, name)), name, "every width must be >= 1")
+            p.need(all(w >= 1 for w in getattr(self, name)), name, "every width must be >= 1")
         from quadjax.agents.networks import ACTIVATIONS  # the one list of activations
 
-        need(self.activation in ACTIVATIONS, "activation", f"must be one of {tuple(ACTIVATIONS)}")
-        need(-10.0 <= self.log_std_init <= 5.0, "log_std_init", "must be in [-10, 5]")
+        p.one_of("activation", ACTIVATIONS)
+        p.within("log_std_init", -10.0, 5.0)
+
+    def _check_scenario(self, p: fields.Problems) -> None:
+        """A scenario name, or a mixture of names with positive weights."""
         if isinstance(self.scenario, str):
-            need(bool(self.scenario), "scenario", "must be a non-empty scenario name")
+            p.need(bool(self.scenario), "scenario", "must be a non-empty scenario name")
         else:
-            need(
-                bool(self.scenario)
-                and all(isinstance(k, str) and k for k in self.scenario)
-                and all(w > 0 for w in self.scenario.values()),
-                "scenario",
-                "a mixture must map scenario names to positive weights",
-            )
-        for name in ("learning_rate", "adam_eps", "gamma", "gae_lambda", "clip_eps", "value_clip_eps",
-                     "vf_coef", "ent_coef", "max_grad_norm", "reward_scale", "obs_clip", "log_std_init",
-                     "bc_coef", "bc_coef_final", "bc_anneal_fraction", "bc_label_floor"):
-            if not math.isfinite(getattr(self, name)):
-                problems.append(f"{name} = {getattr(self, name)!r}: must be finite")
-        if problems:
-            raise ConfigError("invalid training config:\n  " + "\n  ".join(dict.fromkeys(problems)))
-        return self
+            p.need(bool(self.scenario) and all(isinstance(k, str) and k for k in self.scenario)
+                   and all(w > 0 for w in self.scenario.values()),
+                   "scenario", "a mixture must map scenario names to positive weights")
 
     def __hash__(self) -> int:  # dicts are not hashable; hash their YAML form
         return hash(yaml.safe_dump(to_dict(self), sort_keys=True))
 
 
 FIELDS: dict[str, dataclasses.Field] = {f.name: f for f in dataclasses.fields(TrainConfig)}
-_TYPES: dict[str, Any] = typing.get_type_hints(TrainConfig, localns={"EnvConfig": object})  # coerced by name
+#: The float fields that must also be finite (their range checks let infinity through).
+FINITE_FIELDS = ("learning_rate", "adam_eps", "gamma", "gae_lambda", "clip_eps", "value_clip_eps", "vf_coef",
+                 "ent_coef", "max_grad_norm", "reward_scale", "obs_clip", "log_std_init", "bc_coef", "bc_coef_final",
+                 "bc_anneal_fraction", "bc_label_floor")
+_DEFAULTS = fields.defaults(TrainConfig)  # the kinds values are coerced to (not env_overrides, encoder_options)
 
 
 # ---------------------------------------------------------------------------------------------------------
 # coercion: YAML / CLI values -> typed fields
 # ---------------------------------------------------------------------------------------------------------
-def _number(value: Any) -> float:
-    if isinstance(value, bool):
-        raise TypeError("a number, not a boolean")
-    if isinstance(value, (int, float)):
-        return float(value)
-    if isinstance(value, str):  # PyYAML reads "1e-5" (no dot) as a string
-        return float(value.replace("_", ""))
-    raise TypeError(f"a number, not {type(value).__name__}")
-
-
-def _int(value: Any) -> int:
-    if isinstance(value, int) and not isinstance(value, bool):
-        return value
-    x = _number(value)
-    if not x.is_integer():
-        raise TypeError(f"an integer, not {value!r}")
-    return int(x)
-
-
 def _coerce(name: str, value: Any) -> Any:
-    kind = _TYPES[name]
+    """``value`` of field ``name`` as the field's kind (`quadjax.runtime.fields.coerce`, reading text too: PyYAML
+    leaves ``1e-5`` a string); `ConfigError` ``"<name> = <value>: expected <kind>"`` otherwise."""
     try:
-        if kind is int:
-            return _int(value)
-        if kind is float:
-            return _number(value)
-        if kind is bool:
-            if isinstance(value, bool):
-                return value
-            words = {"true": True, "yes": True, "on": True, "1": True}
-            words |= {"false": False, "no": False, "off": False, "0": False}
-            if isinstance(value, str) and value.lower() in words:
-                return words[value.lower()]
-            raise TypeError(f"true or false, not {value!r}")
-        if kind is str:
-            if not isinstance(value, str):
-                raise TypeError(f"a string, not {type(value).__name__}")
-            return value
-        if typing.get_origin(kind) is tuple:  # tuple[int, ...]
-            if isinstance(value, str):
-                value = [v for v in value.replace("[", "").replace("]", "").split(",") if v.strip()]
-            if isinstance(value, int) and not isinstance(value, bool):
-                value = [value]
-            if not isinstance(value, Sequence) or isinstance(value, str):
-                raise TypeError(f"a list of integers, not {value!r}")
-            return tuple(_int(v) for v in value)
         if name == "scenario":
             if isinstance(value, str):
                 return value
             if isinstance(value, Mapping):
-                return {str(k): _number(w) for k, w in value.items()}
-            raise TypeError(f"a scenario name or a {{name: weight}} mapping, not {value!r}")
+                return {str(k): fields.coerce(f"scenario.{k}", w, 1.0, text=True) for k, w in value.items()}
+            raise ValueError(f"scenario = {value!r}: expected a scenario name or a {{name: weight}} mapping")
         if name == "env_overrides":
             if value is not None and not isinstance(value, (Mapping, _env_config_class())):
-                raise TypeError(f"a mapping of environment options to values, not {value!r}")
+                raise ValueError(f"env_overrides = {value!r}: expected a mapping of environment options to values")
             try:
                 return _env_config(value)
-            except ValueError as err:  # names the option (and the nested field) and what it expects
+            except (TypeError, ValueError) as err:  # names the option (and the nested field) and what it expects
                 raise ConfigError(f"env_overrides: {err}") from None
         if name == "encoder_options":
             if value is None:
                 return {}
             if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
-                raise TypeError(f"a mapping of field names to values, not {value!r}")
+                raise ValueError(f"encoder_options = {value!r}: expected a mapping of field names to values")
             return dict(value)
+        return fields.coerce(name, value, _DEFAULTS[name], text=True)
     except ConfigError:
         raise
-    except (TypeError, ValueError) as err:
-        raise ConfigError(f"{name} = {value!r}: expected {err}") from None
-    raise AssertionError(f"no coercion for field {name} of type {kind}")  # pragma: no cover
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
 
 
 def from_dict(data: Mapping[str, Any], where: str = "config") -> TrainConfig:
     """Build a validated `TrainConfig` from a mapping; unknown keys raise `ConfigError` naming them."""
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where}: expected a mapping of field names to values, got {type(data).__name__}")
-    unknown = [k for k in data if k not in FIELDS]
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown field(s) {', '.join(map(repr, unknown))}; known fields: {', '.join(FIELDS)}"
-        )
+    try:
+        fields.check_names(data, FIELDS, "field", sort=False)
+    except ValueError as err:
+        raise ConfigError(f"{where}: {err}") from None
     problems, values = [], {}
     for name, value in data.items():
         try:

@@ -1,8 +1,10 @@
 """Proximal Policy Optimization as one compiled JAX program (thesis 2.5.3, Algorithm 1, Table 3.3).
 
-PureJaxRL-style: `make_train(config)` returns ``train(key)``, a pure function of a PRNG key that runs the
-whole training (``jax.vmap(train)(keys)`` trains several seeds at once). The reader meets the loop in the
-order it runs, inside `Trainer.update`:
+PureJaxRL-style: `make_train(config, env)` returns ``train(key)``, a pure function of a PRNG key that runs the
+whole training (``jax.vmap(train)(keys)`` trains several seeds at once). Like Brax's ``train(environment, ...)``,
+the algorithm receives the environment (and, for distillation, the teacher) as arguments and knows nothing of
+the quadcopter's worlds or planner: `quadjax.training.task` builds those from a config. The reader meets the
+loop in the order it runs, inside `Trainer.update`:
 
 1. rollout: ``num_steps`` agent steps of ``num_envs`` environments (a `lax.scan`); actions are sampled from
    a diagonal Gaussian with a state-independent log-std, clipped to [-1, 1] only when sent to the
@@ -39,8 +41,8 @@ import optax
 from flax import struct
 from flax.training.train_state import TrainState
 
+from quadjax import registry
 from quadjax.agents.networks import ActorCritic, example_obs
-from quadjax.env.spaces import ACTION_SPACE, action_space
 from quadjax.runtime.cond import any_cond
 from quadjax.training.config import ConfigError, TrainConfig
 from quadjax.training.losses import (
@@ -56,8 +58,9 @@ Obs = dict[str, jax.Array]
 Metrics = dict[str, jax.Array]
 
 # States per teacher call when labelling a rollout (`make_trainer`'s label_rollout): the default config's 512
-# labels per update in 32 calls of 16 (256 calls of 2 in the rollout: 70 -> 56 ms per update, issue 14 session 22;
-# in one call of 512 the planner's sphere loop runs as often as the most crowded state needs, 120 ms).
+# labels per update in 32 calls of 16 (measured on CPU: 56 ms per update, against 70 ms for 256 calls of 2 inside
+# the rollout, and 120 ms for one call of 512, where the planner's sphere loop runs as often as the most crowded
+# state needs).
 TEACHER_CHUNK = 16
 #: Per-episode quantities reported as means over the episodes that ended during an update (NaN if none).
 EPISODE_RATE_KEYS = ("success", "collision", "timeout", "diverged", "below_min_reward")
@@ -68,10 +71,11 @@ EPISODE_MEAN_KEYS = ("episode_return", "episode_length", "ape_m", "progression")
 # network and policy
 # ---------------------------------------------------------------------------------------------------------
 def make_network(config: TrainConfig, action_dim: int | None = None) -> ActorCritic:
-    """The actor-critic of thesis 3.3.3 with the widths/layers of ``config`` (``action_dim`` default: that of
-    the config's action kind, ``env_overrides.action``, `quadjax.env.spaces.action_space`)."""
+    """The actor-critic of thesis 3.3.3 with the widths/layers of ``config`` (``action_dim`` default: the ``dim``
+    of the config's action kind ``env_overrides.action`` in `quadjax.registry.ACTIONS`, which is what the env's
+    ``action_space`` declares)."""
     if action_dim is None:
-        action_dim = action_space(config.env_overrides.get("action", "offset")).shape[0]
+        action_dim = registry.resolve(registry.ACTIONS, config.env_overrides.get("action", "offset"), "action").dim
     return ActorCritic(
         conv_features=config.conv_features,
         kernel_size=config.conv_kernel,
@@ -144,15 +148,6 @@ class Batch(NamedTuple):
     label_mask: jax.Array | None  # 1 where the sample carries a teacher label; None without a teacher
 
 
-def planner_teacher(preset: str = "local", candidates: bool = False) -> Callable[[Any, Any], jax.Array]:
-    """The default teacher: `quadjax.agents.planner`'s privileged plan (preset ``bc_teacher`` of
-    `quadjax.agents.planner.TEACHERS`) for a batch of `quadjax.env.EnvState`: actions (batch, action_dim), or with
-    ``candidates`` the quadrant teacher's acceptable plans (batch, 4, action_dim) (`plan_corner_actions`)."""
-    from quadjax.agents.planner import TEACHERS, plan_actions, plan_corner_actions
-
-    return partial(plan_corner_actions if candidates else plan_actions, planner=TEACHERS[preset])
-
-
 @struct.dataclass
 class LabelBuffer:
     """DAgger's aggregated dataset (Ross et al. 2011), bounded: a ring of the last ``size`` teacher-labelled
@@ -203,49 +198,50 @@ class Trainer(NamedTuple):
     update_untaught: Callable[[RunnerState, Any], tuple[RunnerState, Metrics]]  # `update` without the teacher
     teaching_updates: int | None  # updates 0 .. teaching_updates - 1 run `update`, the rest `update_untaught`
     # (None: every update runs `update`)
+    cache_key: str | None = None  # what names the program beside its argument shapes, for the disk cache of
+    # `quadjax.training.scaling.ScaledTrainer`; None (the env or teacher are the caller's): compiled afresh.
+    # `quadjax.training.task.make_task_trainer` sets it to the config, which determines env and teacher there.
 
 
-WORLD_FILE_SUFFIXES = (".json", ".yaml", ".yml")
+#: What `make_trainer` reads of an environment (the `quadjax.env` contract, gymnax-style).
+ENV_CONTRACT = ("default_params", "reset", "step", "observation_space", "action_space")
 
 
-def make_env(config: TrainConfig):
-    """``quadjax.env.make(config.scenario, **config.env_overrides.overrides())`` (validates the overrides).
-
-    ``scenario`` is a scenario name, a ``{name: weight}`` mixture, or the path of a custom world file
-    (JSON/YAML, `quadjax.worlds.scenarios.load_world_file`).
-    """
-    import quadjax.env as qenv
-    from quadjax.worlds import scenarios as qscen
-
-    scenario = config.scenario
-    if isinstance(scenario, str) and scenario.lower().endswith(WORLD_FILE_SUFFIXES):
-        scenario = qscen.load_world_file(scenario)
-    return qenv.make(scenario, **config.env_overrides.overrides())
+def distils(config: TrainConfig) -> bool:
+    """Whether training with ``config`` distils a teacher: ``bc_coef`` or ``bc_coef_final`` > 0 (the
+    distillation term of `quadjax.training.losses.distillation_weight`)."""
+    return config.bc_coef > 0.0 or config.bc_coef_final > 0.0
 
 
 def make_trainer(
-    config: TrainConfig, env: Any = None, env_params: Any = None, teacher: Callable[..., jax.Array] | None = None
+    config: TrainConfig, env: Any, env_params: Any = None, teacher: Callable[..., jax.Array] | None = None
 ) -> Trainer:
-    """Build (but do not compile) the training program; ``env`` defaults to `make_env(config)`.
+    """Build (but do not compile) the training program of ``config`` on ``env``.
 
-    Any environment with the `quadjax.env` contract works (tests use tiny fake ones). Raises on an invalid
-    config or environment option before anything is traced. With ``config.bc_coef`` or ``bc_coef_final`` > 0,
-    ``teacher(env_states, env_params) -> actions`` (default `planner_teacher`) labels about ``bc_labels``
-    samples of every rollout (ceil(bc_labels / num_steps) random envs per step), at the states the policy
-    visited, for the distillation loss.
+    Any environment with the `quadjax.env` contract works (`ENV_CONTRACT`: ``default_params``, ``reset``,
+    ``step`` and the declared ``observation_space`` / ``action_space``, which shape the network; tests use
+    tiny fake ones); ``env_params`` defaults to ``env.default_params``. When the config distils (`distils`),
+    ``teacher(env_states, env_params) -> actions`` labels about ``bc_labels`` samples of every rollout
+    (ceil(bc_labels / num_steps) random envs per step), at the states the policy visited, for the distillation
+    loss; without distillation it is not used. Raises `ConfigError` on an invalid config, and on a distilling
+    config without a teacher, before anything is traced. `quadjax.training.task.make_task_trainer` passes the
+    quadcopter env and the planner teacher of a config.
     """
     config.validate()
-    env = make_env(config) if env is None else env
+    missing = [name for name in ENV_CONTRACT if not hasattr(env, name)]
+    if missing:
+        raise TypeError(f"make_trainer: the environment {type(env).__name__} lacks {', '.join(missing)}")
+    distill_run = distils(config)
+    if distill_run and teacher is None:
+        raise ConfigError(f"bc_coef = {config.bc_coef}, bc_coef_final = {config.bc_coef_final}: distillation needs "
+                          "a teacher (make_trainer(..., teacher=...), e.g. quadjax.training.task.make_teacher)")
     default_env_params = env.default_params if env_params is None else env_params
-    # The env declares its spaces (`quadjax.env.spaces`); a stand-in env without them gets the quadcopter's.
-    obs_space = getattr(env, "observation_space", None)
-    network = make_network(config, action_dim=getattr(env, "action_space", ACTION_SPACE).shape[0])
+    obs_space = env.observation_space
+    network = make_network(config, action_dim=env.action_space.shape[0])
     num_envs, num_steps = config.num_envs, config.num_steps
     batch_size, num_minibatches = config.batch_size, config.num_minibatches
     num_updates = config.num_updates
-    distill_run = config.bc_coef > 0.0 or config.bc_coef_final > 0.0
     taught_updates = teaching_updates(config)  # None: every update is taught
-    teacher = planner_teacher(config.bc_teacher, config.bc_candidates) if teacher is None else teacher
     labels_per_step = config.bc_envs_per_step
     buffer_run = distill_run and config.bc_buffer > 0
 
@@ -519,9 +515,11 @@ def _concat(metrics: list[Metrics]) -> Metrics:
     return metrics[0] if len(metrics) == 1 else jax.tree.map(lambda *xs: jnp.concatenate(xs), *metrics)
 
 
-def make_train(config: TrainConfig, env: Any = None) -> Callable[[jax.Array], tuple[RunnerState, Metrics]]:
-    """PureJaxRL's entry point: ``train = jax.jit(make_train(config)); runner, metrics = train(key)``."""
-    return make_trainer(config, env).train
+def make_train(config: TrainConfig, env: Any, env_params: Any = None, teacher: Callable[..., jax.Array] | None = None
+               ) -> Callable[..., tuple[RunnerState, Metrics]]:
+    """PureJaxRL's entry point: ``train = jax.jit(make_train(config, env)); runner, metrics = train(key)``
+    (`make_trainer`'s ``train``)."""
+    return make_trainer(config, env, env_params, teacher).train
 
 
 def seed_key(seed: int) -> jax.Array:

@@ -8,8 +8,9 @@
 line per PPO update), atomic ``checkpoint.msgpack`` every ``checkpoint_every`` updates, and at the end
 ``policy.msgpack`` and ``learning_curve.png``. A signal (Ctrl-C, SIGTERM) finishes the running chunk, saves a
 checkpoint and returns 130; a second Ctrl-C aborts at once (the last checkpoint stays valid). A resumed run is
-bit-identical to an uninterrupted one. The compiled program itself is `quadjax.training.ppo.make_trainer` (scaled over
-seeds and devices by `quadjax.training.scaling`).
+bit-identical to an uninterrupted one. The compiled program itself is `quadjax.training.ppo.make_trainer` on the
+config's task (its env and teacher, `quadjax.training.task.make_task_trainer`), scaled over seeds and devices by
+`quadjax.training.scaling`.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import numpy as np
 
 from quadjax.runtime import devices as qdev
 from quadjax.training import checkpoint as ckpt
-from quadjax.training import ppo
+from quadjax.training import ppo, task
 from quadjax.training.config import ConfigError, TrainConfig, save_yaml
 from quadjax.training.run_dir import seed_dir, seeds_in
 
@@ -183,8 +184,7 @@ def _truncate_metrics(run_dir: Path, last_update: int) -> None:
 def next_chunk_of(done: int, chunk: int, num_updates: int, teaching_updates: int | None) -> tuple[int, bool]:
     """The next compiled call after ``done`` updates: how many updates (at most ``chunk``) and whether they need
     the teacher. A call never straddles ``teaching_updates`` (`quadjax.training.ppo.update_phases`): after it
-    the untaught
-    program runs, the same numbers for less work."""
+    the untaught program runs, the same numbers for less work."""
     return ppo.update_phases(done, min(chunk, num_updates - done), teaching_updates)[0]
 
 
@@ -221,7 +221,7 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False, *, num_seeds
     if resume and multi != bool(seeds_in(run_dir)) and (run_dir / METRICS_FILE).exists() == multi:
         raise ConfigError(f"--resume {run_dir}: --num-seeds {num_seeds} does not match the run")
     try:  # builds the environment, which validates scenario and env_overrides, before any compilation
-        trainer = ppo.make_trainer(config)
+        trainer = task.make_task_trainer(config)
     except ValueError as err:
         raise ConfigError(f"environment (scenario / env_overrides): {err}") from None
     mesh = scaling.make_mesh(devices)

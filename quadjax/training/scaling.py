@@ -16,7 +16,6 @@ Nothing here assumes a platform: the same code runs on CPU, one GPU or several.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from typing import Any
 
@@ -29,7 +28,7 @@ from quadjax.runtime import program_cache
 from quadjax.runtime.devices import AXIS, check_divisible, initialize_distributed, make_mesh, put, to_host
 from quadjax.runtime.devices import put_replicated as qdev_put_replicated
 from quadjax.training import ppo
-from quadjax.training.config import ConfigError, to_dict
+from quadjax.training.config import ConfigError
 
 __all__ = ["AXIS", "ScaledTrainer", "check_divisible", "initialize_distributed", "make_mesh", "put", "to_host"]
 
@@ -41,7 +40,10 @@ class ScaledTrainer:
     updates (``teach=False``: `Trainer.update_untaught`, for the updates after `Trainer.teaching_updates`) as
     one program ``fn(runner, env_params=None) -> (runner, metrics)`` (default: the trainer's environment
     parameters); metrics then have shape ``(num_seeds, n)`` (``(n,)`` for one seed). With one seed the runner
-    state is exactly `Trainer`'s (checkpoints interchange).
+    state is exactly `Trainer`'s (checkpoints interchange). On one device the traced program is kept on disk
+    (`quadjax.runtime.program_cache`) under the trainer's ``cache_key``, which
+    `quadjax.training.task.make_task_trainer` sets (there the config determines env and teacher); a trainer
+    without one (the caller's own env or teacher) is compiled afresh.
     """
 
     def __init__(self, trainer: ppo.Trainer, num_seeds: int = 1, mesh: Mesh | None = None):
@@ -110,9 +112,9 @@ class ScaledTrainer:
 
         if self.batched:
             run = jax.vmap(run, in_axes=(0, None))
-        if self.num_devices == 1 and jax.process_count() == 1:  # a rerun reads the traced program back
+        key = self.trainer.cache_key  # None: the env or teacher are not the config's, nothing names the program
+        if key is not None and self.num_devices == 1 and jax.process_count() == 1:  # a rerun reads it back
             name = f"update{n}" + ("" if teach else "-untaught") + (f"-seeds{self.num_seeds}" if self.batched else "")
-            key = json.dumps(to_dict(self.trainer.config), sort_keys=True, default=str)
             compiled = program_cache.compile_cached(run, (runner, self.env_params), name, key)
         else:
             compiled = (

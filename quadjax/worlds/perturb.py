@@ -35,15 +35,18 @@ longer program differently), a little slower.
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, NamedTuple, Protocol
 
 import jax
 import jax.numpy as jnp
 from flax import struct
 
+from quadjax.runtime import fields
+from quadjax.runtime.fields import check_range
+from quadjax.sim import lidar as qlidar
 from quadjax.sim import path as qpath
-from quadjax.sim.params import QuadParams, check_range
+from quadjax.sim.params import QuadParams
 
 Range = tuple[float, float]
 
@@ -78,21 +81,11 @@ class Perturbations:
 
     @classmethod
     def create(cls, **ranges: Any) -> Perturbations:
-        """From ``field=(low, high)`` (or a single number for both), validated."""
-        fields = {f.name for f in dataclasses.fields(cls)}
-        bad = set(ranges) - fields
-        if bad:
-            raise ValueError(f"unknown perturbation(s) {sorted(bad)}; allowed: {', '.join(sorted(fields))}")
-        out = {}
-        for k, v in ranges.items():
-            if k in SCALARS:
-                out[k] = float(v)
-            else:
-                lo_hi = tuple(float(x) for x in v) if isinstance(v, list | tuple) else (float(v), float(v))
-                if len(lo_hi) != 2:
-                    raise ValueError(f"Perturbations.{k} = {v!r}: must be a number or a (low, high) pair")
-                out[k] = lo_hi
-        return cls(**out).validate()
+        """From ``field=(low, high)`` (or a single number for both), coerced to floats and validated; an unknown
+        name or a value that is no number is a one-line `ValueError` naming the field."""
+        defaults = fields.defaults(cls)
+        fields.check_names(ranges, defaults, "perturbation")
+        return cls(**{k: _coerce_range(k, v, defaults[k]) for k, v in ranges.items()}).validate()
 
     def validate(self) -> Perturbations:
         o = "Perturbations"
@@ -110,6 +103,21 @@ class Perturbations:
         check_range(o, "sphere_sway_period_s", self.sphere_sway_period_s, 0.0, 1e6, low_inclusive=False)
         check_range(o, "sphere_cross_eta_mps", self.sphere_cross_eta_mps, 0.0, 100.0, low_inclusive=False)
         return self
+
+
+def _coerce_range(name: str, value: Any, default: Any) -> Any:
+    """A value of `Perturbations` field ``name``: a float for a single value, a (low, high) pair of floats for a
+    range (a single number: both)."""
+    where = f"Perturbations.{name}"
+    if name in SCALARS:
+        return fields.coerce(where, value, default)
+    plain = fields.plain(value)
+    if not isinstance(plain, tuple):
+        return (fields.coerce(where, plain, default[0]),) * 2
+    pair = fields.coerce(where, plain, default)
+    if len(pair) != 2:
+        raise ValueError(f"{where} = {value!r}: must be a number or a (low, high) pair")
+    return pair
 
 
 @struct.dataclass
@@ -222,10 +230,147 @@ def corrupt_distances(key: jax.Array, distance: jax.Array, s: PerturbState, rang
     return jnp.where(spurious, jnp.minimum(noisy, fake), noisy)
 
 
+# ---------------------------------------------------------------------------------------------------------------
+# What the environment calls (`quadjax.env.core`). Both implementations of `Perturbation` have the same hooks;
+# which one an episode gets is decided in Python at trace time (``EnvParams.perturb`` / ``EnvState.perturb`` is
+# None or not), so `NO_PERTURBATION`'s hooks return their inputs and add no operation to the program.
+
+#: The perturbations' random streams: a reset's or an agent step's key folded with these.
+DRAW_STREAM = 1  # reset: the episode's draw (`sample`); agent step: the sub-steps' gust noise
+LIDAR_STREAM = 2  # the LiDAR noise of the scan the reset or the agent step ends with
+
+
+class SubstepDisturbance(NamedTuple):
+    """What the perturbations do over one simulation step."""
+
+    wind: jax.Array | None  # (3,) the air's velocity during the step, world frame [m/s]; None: still air
+    centers: jax.Array  # (K, 3) the sphere centres at the step's end
+    gust: jax.Array | None  # (3,) the gust after the step; None: no gust state
+
+
+class Perturbation(Protocol):
+    """The hooks of one episode's perturbations, as the environment's reset and step call them."""
+
+    @property
+    def state(self) -> PerturbState | None:
+        """``EnvState.perturb``: this episode's draw (None in the perfect world)."""
+
+    @property
+    def gust(self) -> jax.Array | None:
+        """The gust at the start of the agent step (the sub-steps' carry)."""
+
+    def true_model(self, nominal: QuadParams) -> QuadParams:
+        """The model the dynamics integrate (the controller keeps ``nominal``)."""
+
+    def substep_keys(self, key: jax.Array, substeps: int) -> jax.Array | None:
+        """One key per simulation step of the agent step whose key is ``key`` (None: no randomness)."""
+
+    def substep(self, key: jax.Array | None, gust: jax.Array | None, sim_step: jax.Array, centers: jax.Array,
+                dt: float) -> SubstepDisturbance:
+        """The disturbance of the simulation step from ``sim_step`` to ``sim_step + 1``; ``centers`` are the
+        world's sphere centres (`scenarios.World.centers`)."""
+
+    def sphere_centers(self, centers: jax.Array, sim_step: jax.Array, dt: float) -> jax.Array:
+        """The sphere centres after ``sim_step`` simulation steps (time ``sim_step * dt``)."""
+
+    def after_step(self, gust: jax.Array | None) -> PerturbState | None:
+        """``EnvState.perturb`` after an agent step that left the gust at ``gust``."""
+
+    def scan_lidar(self, key: jax.Array, quad: jax.Array, world: Any, range_m: float) -> jax.Array:
+        """The LiDAR closeness image (eq 3.30) at ``quad`` in ``world`` (a `scenarios.World`); ``key``: the
+        reset's or agent step's key."""
+
+
+class Unperturbed:
+    """The thesis's perfect world: static spheres, still air, the nominal model, an exact LiDAR."""
+
+    state = None
+    gust = None
+
+    def true_model(self, nominal: QuadParams) -> QuadParams:
+        return nominal
+
+    def substep_keys(self, key: jax.Array, substeps: int) -> None:
+        return None
+
+    def substep(self, key: None, gust: None, sim_step: jax.Array, centers: jax.Array,
+                dt: float) -> SubstepDisturbance:
+        return SubstepDisturbance(wind=None, centers=centers, gust=None)
+
+    def sphere_centers(self, centers: jax.Array, sim_step: jax.Array, dt: float) -> jax.Array:
+        return centers
+
+    def after_step(self, gust: None) -> None:
+        return None
+
+    def scan_lidar(self, key: jax.Array, quad: jax.Array, world: Any, range_m: float) -> jax.Array:
+        return qlidar.scan(quad[0:3], quad[3:6], world.centers, world.radii, world.mask, range_m)
+
+
+class Perturbed:
+    """One episode's draw ``state`` of the ranges ``config``: wind and gusts act on the drag (eq 2.13), the
+    spheres move (`centers_at`), the dynamics use the scaled model and the LiDAR is corrupted
+    (`corrupt_distances`)."""
+
+    def __init__(self, config: Perturbations, state: PerturbState):
+        self.config, self.state = config, state
+
+    @property
+    def gust(self) -> jax.Array:
+        return self.state.gust
+
+    def true_model(self, nominal: QuadParams) -> QuadParams:
+        return self.state.quad
+
+    def substep_keys(self, key: jax.Array, substeps: int) -> jax.Array:
+        return jax.random.split(jax.random.fold_in(key, DRAW_STREAM), substeps)
+
+    def substep(self, key: jax.Array, gust: jax.Array, sim_step: jax.Array, centers: jax.Array,
+                dt: float) -> SubstepDisturbance:
+        return SubstepDisturbance(
+            wind=self.state.wind + gust,
+            centers=self.sphere_centers(centers, sim_step + 1, dt),
+            gust=gust_step(key, gust, self.state.gust_mps, dt, self.config.gust_tau_s),
+        )
+
+    def sphere_centers(self, centers: jax.Array, sim_step: jax.Array, dt: float) -> jax.Array:
+        return centers_at(self.state, sim_step.astype(jnp.float32) * dt, self.config.sphere_sway_period_s)
+
+    def after_step(self, gust: jax.Array) -> PerturbState:
+        return self.state.replace(gust=gust)
+
+    def scan_lidar(self, key: jax.Array, quad: jax.Array, world: Any, range_m: float) -> jax.Array:
+        d = qlidar.ray_distances(quad[0:3], quad[3:6], world.centers, world.radii, world.mask)
+        d = corrupt_distances(jax.random.fold_in(key, LIDAR_STREAM), d, self.state, range_m)
+        return qlidar.closeness(d, range_m)
+
+
+#: The perfect world's hooks (one instance serves every episode).
+NO_PERTURBATION = Unperturbed()
+
+
+def episode(config: Perturbations | None, state: PerturbState | None) -> Perturbation:
+    """The hooks of a running episode: `NO_PERTURBATION` without a draw (``state`` None), else `Perturbed`."""
+    if state is None:
+        return NO_PERTURBATION
+    if config is None:
+        raise ValueError("EnvState.perturb is set but EnvParams.perturb is None: reset with the same params")
+    return Perturbed(config, state)
+
+
+def new_episode(config: Perturbations | None, key: jax.Array, nominal: QuadParams, centers: jax.Array,
+                path: qpath.Path, u_start: jax.Array) -> Perturbation:
+    """The hooks of an episode starting now: its draw (`sample`) from the reset's ``key``, or `NO_PERTURBATION`
+    without ``config``."""
+    if config is None:
+        return NO_PERTURBATION
+    return Perturbed(config, sample(jax.random.fold_in(key, DRAW_STREAM), config, nominal, centers, path, u_start))
+
+
 def from_dict(data: Any) -> Perturbations | None:
     """``None``/`Perturbations` pass through; a mapping becomes `Perturbations.create(**data)`."""
     if data is None or isinstance(data, Perturbations):
         return data
-    if not isinstance(data, dict):
+    if not isinstance(data, Mapping):
         raise ValueError(f"perturb = {data!r}: must be a mapping of perturbation ranges")
     return Perturbations.create(**data)

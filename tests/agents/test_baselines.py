@@ -161,8 +161,8 @@ def test_consistent_teacher_ties_corners_within_half_a_metre_and_follows_the_qua
     detour is in reach, the four corners of the action square are, the right-hand ones 0.2 m wider (worked out
     below). The evaluation planner takes the wider side, right (and up, the side bias). Comparing corridors by
     half metres of clearance (``clearance_step_m``), both sides tie and the side bias chooses, left and up;
-    adding ``follow_per_m`` (`TEACHERS["consistent"]`), the side the quadcopter is already displaced to
-    chooses -- once the displacement exceeds FOLLOW_MIN_M."""
+    adding ``follow_per_m`` (``DEFAULT.replace(clearance_step_m=0.5, follow_per_m=0.01)``), the side the quadcopter
+    is already displaced to chooses -- once the displacement exceeds FOLLOW_MIN_M."""
     centre = np.array([16.0, 0.15, 0.0])
     right = np.hypot(10.0 + 0.15, 10.0) - 10.5 - 1.0
     left = np.hypot(10.0 - 0.15, 10.0) - 10.5 - 1.0
@@ -180,7 +180,7 @@ def test_consistent_teacher_ties_corners_within_half_a_metre_and_follows_the_qua
         assert float(jnp.linalg.norm(offset)) > 5.0  # a corner detour, not the path
         return list(np.sign([float(offset @ h), float(offset @ v)]))
 
-    consistent = planner.TEACHERS["consistent"]
+    consistent = planner.DEFAULT.replace(clearance_step_m=0.5, follow_per_m=0.01)
     assert consistent.clearance_step_m == 0.5 and consistent.follow_per_m > 0.0
     assert side(planner.DEFAULT, 0.0, 0.0) == [-1, 1]
     assert side(planner.DEFAULT, -0.4, -0.4) == [-1, 1]
@@ -274,7 +274,7 @@ def test_planner_flies_through_a_blocked_world_where_the_controller_crashes():
 
 
 def test_escape_planner_labels_the_rim_where_the_plain_plan_gives_up():
-    """The session-8 shipped student's dead-end state at x = 38.7 m, 2.4 m off the axis, 6 m before the shell's rim: no
+    """A student's dead-end state at x = 38.7 m, 2.4 m off the axis, 6 m before the shell's rim: no
     corridor moving 1 m sideways per metre clears the rim (12.7 m out) any more, so the plain plan's bottleneck
     is negative everywhere and its trace falls back to the path (label ~ 0: "fly in"); the escape teacher's
     corridor (2 m per metre) still clears it through the action square's corner on the quadcopter's side."""
@@ -284,7 +284,7 @@ def test_escape_planner_labels_the_rim_where_the_plain_plan_gives_up():
     pos = jnp.array([38.7, 1.7, 1.7], jnp.float32)
     state = state.replace(quad=state.quad.at[0:3].set(pos), u_path=jnp.float32(38.7))
     plain = planner.planner_action(state, params, planner.DEFAULT)
-    escape = planner.planner_action(state, params, planner.TEACHERS["escape"])
+    escape = planner.planner_action(state, params, planner.DEFAULT.replace(escape_shift_cells=2))
     assert float(jnp.max(jnp.abs(plain))) < 0.15, plain
     assert float(jnp.min(jnp.abs(escape))) > 0.8, escape
     _, _, n, b = qpath.frame(state.world.path, jnp.float32(38.7 + params.lookahead_m))
@@ -305,7 +305,8 @@ def test_escape_planner_equals_the_plain_plan_wherever_a_corridor_is_free():
         w = state.world
         args = (w.path, w.centers, w.radii, w.mask, state.quad[0:3], state.u_path, params.lookahead_m,
                 params.action_scale_m, params.safety_radius_m)
-        return planner.plan_offset(*args, planner.DEFAULT), planner.plan_offset(*args, planner.TEACHERS["escape"])
+        escape = planner.DEFAULT.replace(escape_shift_cells=2)
+        return planner.plan_offset(*args, planner.DEFAULT), planner.plan_offset(*args, escape)
 
     (off_plain, neck_plain), (off_escape, _) = jax.jit(jax.vmap(both))(states)
     free = np.asarray(neck_plain) >= 0.0
@@ -356,7 +357,7 @@ def test_peak_label_is_the_traces_first_chebyshev_peak_where_the_detour_is_steep
 
 
 def test_peak_teacher_asks_for_the_corner_at_the_dead_ends_onset():
-    """Session 13's student at the dead end's onset (x = 33.2 m, 0.9 m off the axis, 12 m before the rim): the
+    """A student at the dead end's onset (x = 33.2 m, 0.9 m off the axis, 12 m before the rim): the
     lookahead label is the 45-degree corridor's offset 5 m ahead, |a| ~ 0.5, which a student that under-reacts
     halves; the peak teacher's label is the corner the corridor reaches at the rim (|a| ~ 0.8-1 in both axes),
     on the same side."""
@@ -366,7 +367,8 @@ def test_peak_teacher_asks_for_the_corner_at_the_dead_ends_onset():
     state = state.replace(quad=state.quad.at[0:3].set(jnp.array([33.2, -0.6, -0.6], jnp.float32)),
                           u_path=jnp.float32(33.2))
     plain = np.asarray(planner.planner_action(state, params, planner.DEFAULT))
-    peak = np.asarray(planner.planner_action(state, params, planner.TEACHERS["peak"]))
+    peak_label = planner.DEFAULT.replace(label_point="peak", peak_slope=0.8)
+    peak = np.asarray(planner.planner_action(state, params, peak_label))
     assert 0.3 <= np.abs(plain).max() <= 0.7, plain
     assert np.abs(peak).min() >= 0.75, peak
     np.testing.assert_array_equal(np.sign(peak), np.sign(plain))

@@ -18,7 +18,7 @@ from test_lidar import AZIMUTH_DEG, ELEVATION_DEG, np_rotation  # the LiDAR test
 from quadjax import env as qenv
 from quadjax.agents.networks import LidarEncoder, example_obs
 from quadjax.sim import lidar as qlidar
-from quadjax.training import ppo
+from quadjax.training import ppo, task
 from quadjax.training.config import ConfigError, TrainConfig
 from quadjax.worlds import scenarios as qscen
 
@@ -114,7 +114,7 @@ def test_a_history_policy_trains_loads_and_is_given_its_history_at_evaluation(tm
 
     overrides = {"lidar_history": K, "lidar_history_stride": STRIDE}
     config = TrainConfig(env_overrides=overrides, log_std_init=-1.0).validate()
-    env = ppo.make_env(config)
+    env = task.make_env(config)
     assert env.observation_shapes["lidar_past"] == (K - 1, 15, 15)
     network = ppo.make_network(config)
     params = network.init(jax.random.PRNGKey(3), example_obs((1,), env.observation_space))
@@ -165,7 +165,7 @@ def test_critic_spheres_are_the_nearest_surfaces_in_the_body_frame_against_numpy
 
 def test_only_the_value_network_reads_the_critic_spheres():
     config = TrainConfig(env_overrides={"critic_spheres": 4}).validate()
-    env = ppo.make_env(config)
+    env = task.make_env(config)
     network = ppo.make_network(config)
     params = network.init(jax.random.PRNGKey(0), example_obs((1,), env.observation_space))
     obs, _ = env.reset(jax.random.PRNGKey(1), env.default_params)
@@ -187,7 +187,7 @@ def test_a_privileged_critic_policy_acts_on_the_thesis_observation(tmp_path):
     from quadjax.training.normalization import obs_norm_init
 
     config = TrainConfig(env_overrides={"critic_spheres": 4}, log_std_init=-1.0).validate()
-    env = ppo.make_env(config)
+    env = task.make_env(config)
     network = ppo.make_network(config)
     params = network.init(jax.random.PRNGKey(3), example_obs((1,), env.observation_space))
     params = jax.tree.map(lambda x: x + 0.3 * jax.random.normal(jax.random.PRNGKey(4), x.shape), params)

@@ -238,13 +238,13 @@ def test_progress_counts_as_success_only_near_the_path(sph):
 
 
 def test_the_packaged_students_load_by_name():
-    """`evaluate.py --policy spherical` (the default since session 15, quadjax/policies/default) and `--policy
-    offset` (the default before, quadjax/policies/offset): the env options of each travel with it; their fixed
-    episodes are in test_regression."""
+    """`evaluate.py --policy spherical` (the default, quadjax/policies/default) and `--policy offset`
+    (quadjax/policies/offset): the env options of each travel with it; their fixed episodes are in
+    test_regression."""
     from quadjax.policies import NAMED_POLICIES, load_policy_fn
 
     name, policy = load_policy_fn("spherical")
     assert name == "shipped spherical" and "spherical" in NAMED_POLICIES and "offset" in NAMED_POLICIES
     assert policy.env_options == {"action": "spherical"}
-    assert load_policy_fn("offset")[1].env_options == {}  # the previous default, the thesis's action
+    assert load_policy_fn("offset")[1].env_options == {}  # the thesis's offset action
     assert load_policy_fn("default")[0] == "shipped default"  # the name `python -m quadjax.export default` takes

@@ -11,7 +11,7 @@ from quadjax import env as qenv
 from quadjax.evaluation import episodes as qeval
 
 BEGINNER = qenv.make("beginner")
-NUM_EPISODES = 16  # the 100-episode figure of the issue is `test_zero_action_beginner_100_episodes` (slow)
+NUM_EPISODES = 16  # the 100-episode figure is `test_zero_action_beginner_100_episodes` (slow)
 # Flown 4 at a time: the controller-alone runner of 4 episodes at obstacle capacity 16 is also the program of
 # test_regression and test_baselines (worlds are data), so it compiles once per session.
 BATCH = 4
@@ -107,6 +107,7 @@ def test_runner_reports_time_limit_as_timeout():
 
 @pytest.mark.slow
 def test_zero_action_beginner_100_episodes():
-    """Issue 3's figure: 100 episodes, success 100 %, APE <= 0.10 m (~20 s on 2 cores). Run with -m slow."""
+    """The controller alone on beginner over 100 episodes: success 100 %, APE <= 0.10 m (~20 s on 2 cores). Run
+    with -m slow."""
     run = qeval.make_episode_runner(BEGINNER, qeval.zero_policy, 100)
     _check_zero_action_beginner(run(jax.random.key(100), BEGINNER.default_params), 100)

@@ -1,6 +1,6 @@
 """Regression: a few fixed episodes of the thesis's controller and of the shipped policy give the outcomes
-recorded in tests/data/regression_episodes.json (written by scripts/regression_episodes.py before the
-refactors of issue 12). A change that is meant to change results regenerates the file and says so."""
+recorded in tests/data/regression_episodes.json (written by scripts/regression_episodes.py). A change that is
+meant to change results regenerates the file and says so."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ def test_fixed_episodes_reproduce_the_recorded_outcomes():
     expected = json.loads((REPO / "tests" / "data" / "regression_episodes.json").read_text())
     got = regression.outcomes()
     assert set(got) == set(expected)
-    # XLA compiles for the host CPU, and a CPU without AVX-512 (an AMD EPYC development machine, session 16)
+    # XLA compiles for the host CPU, and a CPU without AVX-512 (an AMD EPYC development machine)
     # rounds some float32 operations differently from the one the file was recorded on: over an episode of
     # ~28,000 simulation steps that moves a return by up to 3.4e-4 (relative) and an episode's length by one
     # step, on the unchanged commit as well. The outcomes must match exactly, the rest to 1e-3: a change that

@@ -1,4 +1,4 @@
-"""The ways out of the simulator (issue 15): ONNX and NumPy export of the actor, TensorBoard logging.
+"""The ways out of the simulator: ONNX and NumPy export of the actor, TensorBoard logging.
 
 The exported actors are checked against the JAX policy itself (`quadjax.training.ppo.make_policy_apply`) on
 observations recorded in real episodes, for the shipped policy, a freshly trained smoke run (conftest's

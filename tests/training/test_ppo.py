@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from flax import struct
 
+from quadjax.env.spaces import ACTION_SPACE, OBSERVATION_SPACE
 from quadjax.training import losses, normalization, ppo
 from quadjax.training.config import ConfigError, TrainConfig
 
@@ -192,10 +193,12 @@ class TargetEnv:
     """Reach a random target action: reward 1 - |clip(a) - target|_1, the target is in the observation.
 
     Episodes are cut off (truncated) after ``episode_length`` steps; an action within 0.05 of the target
-    ends the episode as a success (terminated). Same API and info keys as `quadjax.env.QuadEnv`.
+    ends the episode as a success (terminated). Same API, spaces and info keys as `quadjax.env.QuadEnv`.
     """
 
     num_sim_substeps = 10
+    observation_space = OBSERVATION_SPACE  # what `_obs` returns: a (15, 15) scan and 12 navigation values
+    action_space = ACTION_SPACE
 
     def __init__(self, episode_length: int = 8):
         self.default_params = FakeParams(episode_length)
@@ -408,6 +411,25 @@ def test_multiple_choice_distillation_learns_one_mode_where_the_mean_of_two_is_w
             stored = np.asarray(runner.bc_buffer.label)
             np.testing.assert_allclose(stored[:, 1], -stored[:, 0])
     assert reach["both"] > 0.8 and reach["either"] < 0.5, reach
+
+
+def test_a_distilling_config_without_a_teacher_is_a_config_error_before_tracing():
+    """The trainer knows no teacher of its own (the planner's is `quadjax.training.task.make_teacher`): a config
+    that distils needs one passed; one that does not ignores it. An env without its declared spaces is refused."""
+    for kw in (dict(bc_coef=1.0), dict(bc_coef=0.0, bc_coef_final=0.5)):
+        config = TrainConfig(**TINY, total_steps=8 * 16 * 2, bc_labels=64, **kw)
+        with pytest.raises(ConfigError, match="bc_coef") as err:
+            ppo.make_trainer(config, ConstantRewardEnv(episode_length=8))
+        assert "\n" not in str(err.value)
+    plain = TrainConfig(**TINY, total_steps=8 * 16 * 2)
+    assert ppo.make_trainer(plain, ConstantRewardEnv(episode_length=8)).teaching_updates == 0
+
+    class NoSpaces:
+        default_params = FakeParams()
+        reset = step = None
+
+    with pytest.raises(TypeError, match="lacks observation_space, action_space"):
+        ppo.make_trainer(plain, NoSpaces())
 
 
 def test_a_teacher_of_the_wrong_action_dimension_is_a_config_error():

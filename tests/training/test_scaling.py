@@ -69,12 +69,11 @@ def test_multi_seed_run_equals_the_seeds_one_by_one(tmp_path):
 SHARDED = textwrap.dedent("""
     import json, sys
     import jax, numpy as np
-    from quadjax.training import ppo
-    from quadjax.training import scaling
+    from quadjax.training import scaling, task
     from quadjax.training.config import ConfigError, load_yaml
     assert jax.device_count() == 2, jax.devices()
     config = load_yaml(sys.argv[1])
-    trainer = ppo.make_trainer(config)
+    trainer = task.make_task_trainer(config)
     out = {}
     for n in (1, 2):
         scaled = scaling.ScaledTrainer(trainer, 1, scaling.make_mesh(n))
@@ -85,8 +84,9 @@ SHARDED = textwrap.dedent("""
         out[n] = scaling.to_host((runner.train_state.params, metrics["loss_total"]))
     for a, b in zip(jax.tree.leaves(out[1]), jax.tree.leaves(out[2])):
         np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
+    odd = task.make_task_trainer(config.replace(num_envs=15, num_minibatches=1))
     try:
-        scaling.ScaledTrainer(ppo.make_trainer(config.replace(num_envs=15, num_minibatches=1)), 1, scaling.make_mesh(2))
+        scaling.ScaledTrainer(odd, 1, scaling.make_mesh(2))
     except ConfigError as err:
         assert "num_envs 15" in str(err) and "2 devices" in str(err), err
     else:

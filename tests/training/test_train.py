@@ -22,7 +22,7 @@ from train_support import REPO, SMOKE, train_script
 
 from quadjax.runtime import program_cache
 from quadjax.training import checkpoint as ckpt
-from quadjax.training import ppo, scaling
+from quadjax.training import ppo, scaling, task
 from quadjax.training import run as training
 from quadjax.training.config import ConfigError, TrainConfig, from_dict, load_yaml, parse_train_args, to_dict
 from quadjax.training.evaluator import make_policy_evaluator
@@ -154,7 +154,7 @@ class _OneUpdate:
 @pytest.fixture(scope="module")
 def smoke():
     config = load_yaml(SMOKE)
-    trainer = ppo.make_trainer(config)
+    trainer = task.make_task_trainer(config)
     jitted_init = jax.jit(trainer.init)
 
     def init(key, env_params=None):
@@ -211,7 +211,7 @@ def test_checkpoint_mismatch_and_corruption_are_reported(smoke, tmp_path):
     config, trainer, _, runner = smoke
     path = tmp_path / "checkpoint.msgpack"
     ckpt.save_checkpoint(path, config, runner)
-    other = ppo.make_trainer(config.replace(num_envs=2, num_minibatches=2, num_steps=8))
+    other = task.make_task_trainer(config.replace(num_envs=2, num_minibatches=2, num_steps=8))
     with pytest.raises(ckpt.CheckpointError, match="shape"):
         ckpt.restore_runner(path, jax.eval_shape(other.init, ppo.seed_key(0)))
     path.write_bytes(path.read_bytes()[:1000])
@@ -325,9 +325,9 @@ def test_ppo_learns_to_avoid_an_obstacle_on_the_path(smoke, tmp_path):
     deterministic policy flies around it and reaches the end (evaluated every 10 updates; the test stops at the
     first evaluation that passes).
 
-    When it learns depends on float32 rounding, so on the CPU: seed 1 passed after 40 updates on the machines of
-    sessions 1-23 and needs 60 on an AVX2-only AMD EPYC (session 24; seeds 2 and 3 there: 20 and 50,
-    `results/issue14/s24/dodge_probe.py`). A fixed update count was a test of the CPU, not of learning.
+    When it learns depends on float32 rounding, so on the CPU: seed 1 passes after 40 updates on most development
+    machines and needs 60 on an AVX2-only AMD EPYC (seeds 2 and 3 there: 20 and 50). A fixed update count would
+    test the CPU, not learning.
 
     The smoke fixture's compiled program is reused: the world is only different environment parameters."""
     config, trainer, init, _ = smoke
@@ -338,7 +338,7 @@ def test_ppo_learns_to_avoid_an_obstacle_on_the_path(smoke, tmp_path):
         "start_noise_m": 1.0,
     }))
     dodge = config.replace(scenario=str(world), env_overrides={}, seed=1)
-    env_params = ppo.make_env(dodge).default_params
+    env_params = task.make_env(dodge).default_params
     evaluate = make_policy_evaluator(trainer, num_episodes=8)
 
     runner = init(ppo.seed_key(dodge.seed), env_params)
@@ -395,11 +395,10 @@ def test_default_config_is_the_recipe_of_the_shipped_policy():
     default = load_yaml(REPO / "configs" / "default.yaml")
     same = {f: getattr(shipped, f) for f in ("checkpoint_every", "eval_every", "eval_episodes", "updates_per_chunk")}
     assert default.replace(**same) == shipped
-    assert set(TEACHERS) == {"local", "full", "visible", "far", "escape", "deficit", "consistent", "quadrant",
-                             "near", "far_quadrant", "peak", "peak_quadrant", "peak_escape"}
+    assert set(TEACHERS) == {"local", "full", "quadrant"}
     assert default.bc_teacher in TEACHERS
-    assert TEACHERS["far"] == DEFAULT.replace(horizon_m=25.0)  # the evaluation planner, LiDAR-range horizon
-    assert TEACHERS["escape"] == DEFAULT.replace(escape_shift_cells=2)
+    assert TEACHERS["full"] == DEFAULT  # the evaluation planner
+    assert TEACHERS["quadrant"] == DEFAULT.replace(corner_tolerance_m=1.0)
     for file in sorted((REPO / "configs").glob("*.yaml")):  # every recipe names a teacher that exists
         assert load_yaml(file).bc_teacher in TEACHERS, file.name
     with pytest.raises(ConfigError, match="bc_teacher"):

@@ -76,7 +76,7 @@ def reference(segment: Segment, position: jax.Array, slow_radius_m) -> tuple[jax
     """What the controller follows: (the segment's point closest to ``position``, the unit direction (zero
     for a zero-length segment: hold), the speed scale in [0, 1]: min(1, distance left / slow_radius_m))."""
     d = segment.end - segment.start
-    length = vec3.norm(d)  # written out: it runs every simulation step (quadjax.sim.vec3, issue 14)
+    length = vec3.norm(d)  # written out: it runs every simulation step (quadjax.sim.vec3)
     e = jnp.where(length > 1e-6, d / jnp.maximum(length, 1e-12), 0.0)
     s = jnp.clip(vec3.dot(position - segment.start, e), 0.0, length)
     point = segment.start + s * e
