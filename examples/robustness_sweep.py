@@ -23,9 +23,10 @@ def sweep(field: str, levels, scenario="intermediate", policy=None, episodes: in
           max_agent_steps: int | None = None) -> dict[str, jax.Array]:
     """Success, collision and progression rates (one per level) with ``field`` of `Perturbations` set to
     (level, level); ``policy`` as ``evaluate.py --policy`` (None: the shipped one)."""
-    env = qenv.make(scenario, perturb={})  # all perturbations present, all off
-    base = env.default_params
     _, policy_fn = load_policy_fn(policy)
+    # all perturbations present, all off; the policy's own env options (e.g. its action kind)
+    env = qenv.make(scenario, perturb={}, **getattr(policy_fn, "env_options", {}))
+    base = env.default_params
     run = make_episode_runner(env, policy_fn, episodes, max_agent_steps=max_agent_steps)
 
     def at(level):

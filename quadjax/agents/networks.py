@@ -45,7 +45,7 @@ def orthogonal(scale: float) -> nn.initializers.Initializer:
     """Orthogonal weights with gain ``scale`` (the Stable-Baselines3 / PureJaxRL initialisation).
 
     Flax's initializer (QR of a Gaussian matrix) with one change: under ``vmap`` (several seeds initialised
-    at once, e.g. ``jax.vmap(make_train(config))(keys)``) the QR factorisations run one seed after another
+    at once, e.g. ``jax.vmap(make_train(config, env))(keys)``) the QR factorisations run one seed after another
     (``lax.map``) instead of as one batched LAPACK call. On CPU, jaxlib 0.10.2's batched QR splits its batch
     over the intra-op thread pool and waits for it; two such QRs running concurrently on a 2-thread pool
     wait for each other forever (three vmapped 64 x 64 QRs in one jit reproduce it). Sequential QRs give the

@@ -40,7 +40,8 @@ NAMED_POLICIES = ("zero", "controller", "reactive", "planner", "default", *PACKA
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
     """Resolve ``--policy``: None (shipped default), 'zero'/'controller', 'reactive' (LiDAR heuristic,
     `quadjax.agents.reactive`), 'planner' (privileged, `quadjax.agents.planner`), a name of
-    `PACKAGED_POLICIES` (another policy shipped in the package), a run directory or a checkpoint; 'default' names the shipped default (as for
+    `PACKAGED_POLICIES` (another policy shipped in the package), a run directory or a checkpoint; 'default' names
+    the shipped default (as for
     ``python -m quadjax.export default``)."""
     if spec == "default" and not Path(spec).exists():  # a local directory of that name wins
         spec = None

@@ -204,7 +204,7 @@ print("OK")
 
 
 def test_orthogonal_init_under_vmap_finishes_and_equals_seed_by_seed():
-    """Several seeds initialised at once (``jax.vmap(make_train(config))(keys)``) must neither hang (jaxlib's
+    """Several seeds initialised at once (``jax.vmap(make_train(config, env))(keys)``) must neither hang (jaxlib's
     batched CPU QR deadlocks when two run at once; run in a subprocess so a regression fails, not hangs) nor
     change the weights: each seed's are bit-identical to its own initialisation, and orthogonal."""
     import os

@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_lidar import AZIMUTH_DEG, ELEVATION_DEG, np_rotation  # the LiDAR tests' NumPy geometry
+from lidar_reference import AZIMUTH_DEG, ELEVATION_DEG, np_rotation  # the LiDAR's NumPy geometry
 
 from quadjax import env as qenv
 from quadjax.agents.networks import LidarEncoder, example_obs

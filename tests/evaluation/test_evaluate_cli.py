@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import pytest
 from PIL import Image
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-
-import evaluate  # noqa: E402
+from quadjax.cli import evaluate
 
 SHORT_WORLD = {
     "waypoints": [[0, 0, 0], [12, 0.5, 0], [24, 0, 0]],

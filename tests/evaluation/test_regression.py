@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("regression_episodes", REPO / "scripts" / "regression_episodes.py")
 regression = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(regression)

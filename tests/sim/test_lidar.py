@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from lidar_reference import AZIMUTH_DEG, ELEVATION_DEG, np_rotation
 
 from quadjax.sim import lidar
 
@@ -21,19 +22,6 @@ distances_jit = jax.jit(lidar.ray_distances)
 # --------------------------------------------------------------------------------------------------------
 # Independent float64 NumPy references, in the world frame.
 # --------------------------------------------------------------------------------------------------------
-ELEVATION_DEG = np.linspace(-90.0, 90.0, 15)
-AZIMUTH_DEG = -180.0 + 24.0 * np.arange(15)
-
-
-def np_rotation(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Body-to-world R = R_z(psi) R_y(theta) R_x(phi) (eq 2.2)."""
-    c, s = np.cos, np.sin
-    rx = np.array([[1, 0, 0], [0, c(phi), -s(phi)], [0, s(phi), c(phi)]])
-    ry = np.array([[c(theta), 0, s(theta)], [0, 1, 0], [-s(theta), 0, c(theta)]])
-    rz = np.array([[c(psi), -s(psi), 0], [s(psi), c(psi), 0], [0, 0, 1]])
-    return rz @ ry @ rx
-
-
 def np_world_rays(euler) -> np.ndarray:
     """(15, 15, 3) world-frame unit rays: rows elevation, columns azimuth (0 = body x, +90 = body y)."""
     el, az = np.meshgrid(np.deg2rad(ELEVATION_DEG), np.deg2rad(AZIMUTH_DEG), indexing="ij")

@@ -106,8 +106,7 @@ def test_sharded_training_over_two_devices_equals_one_device(tmp_path):
 EVALUATE_SHARDED = textwrap.dedent("""
     import json, sys
     import jax, numpy as np
-    sys.path.insert(0, sys.argv[1])
-    import evaluate
+    from quadjax.cli import evaluate
     import quadjax.env as qenv
     from quadjax.runtime import devices as qdev
     from quadjax.evaluation import episodes as evaluation
@@ -251,9 +250,8 @@ def test_train_py_imports_start_no_jax_backend():
     parsing its arguments must not start one (a module-level jnp constant once did)."""
     code = textwrap.dedent(f"""
         import sys
-        sys.path.insert(0, {str(REPO)!r})
         from jax._src import xla_bridge
-        import train
+        from quadjax.cli import train  # noqa: F401  (imports what the command imports)
         from quadjax.training.config import parse_train_args
         parse_train_args(["--config", {str(SMOKE)!r}, "--encoder", "pointnet"])
         sys.exit(1 if xla_bridge._backends else 0)
