@@ -101,6 +101,21 @@ def test_step_compiles_once_for_all_scenarios_and_custom_worlds():
     assert step._cache_size() == 1
 
 
+def _step_program(params) -> str:
+    """The traced program (jaxpr) of one `step_env` under ``params``, from abstract values (nothing compiled)."""
+    k = jax.ShapeDtypeStruct((2,), jnp.uint32)
+    _, state = jax.eval_shape(ENV.reset_env, k, params)
+    return str(jax.make_jaxpr(ENV.step_env)(k, state, ZERO, params))
+
+
+def test_the_perfect_world_step_traces_no_perturbation():
+    """Without perturbations (``EnvParams.perturb`` None) the hooks are resolved at trace time: the step holds no
+    random operation (the dynamics are deterministic), while an all-off `Perturbations` traces its gust and LiDAR
+    noise draws."""
+    assert "random_" not in _step_program(PARAMS["expert"])
+    assert "random_" in _step_program(params_for("expert", perturb={}))
+
+
 def test_reset_start_state_follows_errata():
     """Start at the first waypoint (+ noise), at rest, attitude (0, 0, chi(0)) (ERRATA "Scenarios")."""
     for name in ("beginner", "helix"):
