@@ -1,8 +1,9 @@
 """Benchmarks: ``python -m quadjax.bench {sim,env,train,all} [--num-envs N] [--json]``.
 
 Prints simulator, environment or full-training throughput (steps per second, compile seconds, device);
-``all`` runs the three with their defaults and prints simulator steps/s, agent steps/s and training
-steps/s in one object. The measurements live in `quadjax.bench.measure`.
+``sim`` and ``env`` take ``--controller KIND`` (`quadjax.sim.controller.CONTROLLERS`; default the thesis's).
+``all`` runs the three with their defaults and prints simulator steps/s, agent steps/s and training steps/s in
+one object. The measurements live in `quadjax.bench.measure`.
 
 Every result also carries the machine: ``cpu`` (model and widest vector ISA), ``cpus`` and the 1-minute load
 average before and after the measurement (``load_before`` / ``load_after``; None where the OS has none). On the
@@ -65,6 +66,8 @@ def main(argv: list[str] | None = None) -> int:
         if name in ("sim", "env"):
             s.add_argument("--scenario", default="expert")
             s.add_argument("--agent-steps", type=int, default=100, help="agent steps per timed call")
+            s.add_argument("--controller", default="thesis",
+                           help="controller kind (EnvParams.controller: 'thesis' or 'dob')")
         if name == "env":
             s.add_argument("--per-env-reset", action="store_true", help="time vmap(step) instead of batch_step")
         if name == "train":
@@ -83,13 +86,20 @@ def main(argv: list[str] | None = None) -> int:
     if getattr(args, "devices", None) is not None and args.devices < 1:
         p.error(f"--devices {args.devices}: must be >= 1")
 
+    if getattr(args, "controller", "thesis") != "thesis":
+        from quadjax.sim.controller import CONTROLLERS
+
+        if args.controller not in CONTROLLERS:
+            p.error(f"--controller {args.controller}: allowed {', '.join(CONTROLLERS)}")
+
     from quadjax.bench import measure as benchmark
 
     load_before = load_average()
     if args.what == "sim":
-        res = benchmark.bench_sim(args.num_envs, args.scenario, args.agent_steps)
+        res = benchmark.bench_sim(args.num_envs, args.scenario, args.agent_steps, controller=args.controller)
     elif args.what == "env":
-        res = benchmark.bench_env(args.num_envs, args.scenario, args.agent_steps, batched_reset=not args.per_env_reset)
+        res = benchmark.bench_env(args.num_envs, args.scenario, args.agent_steps, batched_reset=not args.per_env_reset,
+                                  controller=args.controller)
     elif args.what == "train":
         res = benchmark.bench_train(args.num_envs, args.config, args.updates, args.num_steps, args.scenario,
                                     num_seeds=args.num_seeds, devices=args.devices, repeats=args.repeats)

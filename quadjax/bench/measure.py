@@ -35,9 +35,11 @@ def _time_scan(fn, carry, repeats: int) -> tuple[float, float, Any]:
     return compile_s, float(np.median(times)), carry
 
 
-def bench_sim(num_envs: int, scenario: str = "expert", agent_steps: int = 100, repeats: int = 3, seed: int = 0):
-    """Simulator alone: RK4 + controller + path projections + LiDAR at the agent rate, zero action, no reset."""
-    env = qenv.make(scenario)
+def bench_sim(num_envs: int, scenario: str = "expert", agent_steps: int = 100, repeats: int = 3, seed: int = 0,
+              controller: str = "thesis"):
+    """Simulator alone: RK4 + controller (kind ``controller``) + path projections + LiDAR at the agent rate, zero
+    action, no reset."""
+    env = qenv.make(scenario, controller=controller)
     params = env.default_params
     _, state = jax.jit(env.batch_reset)(jax.random.split(jax.random.PRNGKey(seed), num_envs), params)
     step = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))
@@ -58,6 +60,7 @@ def bench_sim(num_envs: int, scenario: str = "expert", agent_steps: int = 100, r
         "agent_steps_per_s": num_envs * agent_steps / dt,
         "num_envs": num_envs,
         "scenario": scenario,
+        "controller": controller,
         "compile_s": compile_s,
         "device": _device(),
     }
@@ -65,10 +68,11 @@ def bench_sim(num_envs: int, scenario: str = "expert", agent_steps: int = 100, r
 
 def bench_env(
     num_envs: int, scenario: str = "expert", agent_steps: int = 100, repeats: int = 3, seed: int = 0,
-    batched_reset: bool = True,
+    batched_reset: bool = True, controller: str = "thesis",
 ):
-    """Full environment: uniform random actions, auto-reset on (``batch_step``, or ``vmap(step)``)."""
-    env = qenv.make(scenario)
+    """Full environment: uniform random actions, auto-reset on (``batch_step``, or ``vmap(step)``); controller
+    kind ``controller``."""
+    env = qenv.make(scenario, controller=controller)
     params = env.default_params
     _, state = jax.jit(env.batch_reset)(jax.random.split(jax.random.PRNGKey(seed), num_envs), params)
     step = env.batch_step if batched_reset else jax.vmap(env.step, in_axes=(0, 0, 0, None))
@@ -89,6 +93,7 @@ def bench_env(
         "agent_steps_per_s": num_envs * agent_steps / dt,
         "num_envs": num_envs,
         "scenario": scenario,
+        "controller": controller,
         "auto_reset": "batched" if batched_reset else "per-env",
         "compile_s": compile_s,
         "device": _device(),

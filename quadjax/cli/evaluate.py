@@ -4,6 +4,7 @@
     python evaluate.py --suite unseen                # Table 4.3 with the policy shipped in the package
     python evaluate.py --suite all --policy runs/X --episodes 100 --json results.json --plots figs/
     python evaluate.py --suite robustness --json r.json --plots figs/   # success vs perturbation level
+    python evaluate.py --suite robustness --policy controller --controller dob --only beginner/wind=8
 
 Every row's episodes run batched (vmap) in one compiled program, split over the local devices (``--devices``)
 and, under ``jax.distributed`` (``--coordinator``), over every process's devices, as train.py splits its
@@ -102,6 +103,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--action", default=None,
                    help="action kind of the env the planner policies fly (quadjax.registry.ACTIONS, e.g. "
                         "'spherical'); a learned policy brings its own")
+    p.add_argument("--controller", default=None,
+                   help="controller kind the policy's waypoints are flown with (EnvParams.controller: 'thesis', the "
+                        "thesis's, or 'dob', the disturbance-observer one); default: the policy's own (a learned "
+                        "policy's env options), else 'thesis'")
     p.add_argument("--json", dest="json_file", default=None, help="write the results as JSON")
     p.add_argument("--plots", default=None, help="directory for figures")
     p.add_argument("--devices", type=int, default=None,
@@ -128,6 +133,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if args.action is not None and not (args.policy or "").startswith("planner"):
         p.error(f"--action {args.action}: only for --policy planner* (a learned policy flies the action it was "
                 "trained with)")
+    from quadjax.sim.controller import CONTROLLERS
+
+    if args.controller is not None and args.controller not in CONTROLLERS:
+        p.error(f"--controller {args.controller}: allowed {', '.join(CONTROLLERS)}")
     bad = [r for r in args.only if r not in SUITES[args.suite]]
     if bad:
         p.error(f"--only {bad[0]}: not a row of --suite {args.suite} (rows: {', '.join(SUITES[args.suite])})")
@@ -166,6 +175,9 @@ def main(argv: list[str] | None = None) -> int:
     env_options = dict(getattr(policy, "env_options", {}))  # e.g. the LiDAR history the policy was trained with
     if args.action is not None:  # a planner policy in another action kind (parse_args checked the policy)
         env_options = {**env_options, "action": args.action}
+    if args.controller is not None:  # the flag wins over the policy's own controller kind
+        env_options = {**env_options, "controller": args.controller}
+    controller_kind = env_options.get("controller", "thesis")
     worlds: list[tuple[str, object]] = [(name, name) for name in SUITES[args.suite]]
     for f in args.scenario_file:  # validated before anything compiles
         try:
@@ -211,11 +223,13 @@ def main(argv: list[str] | None = None) -> int:
     if not writer:
         return 0
     where = qdev.describe(mesh) + (f" over {jax.process_count()} processes" if jax.process_count() > 1 else "")
-    print(f"\npolicy: {policy_name}   episodes per row: {args.episodes}   seed: {args.seed}\n")
+    print(f"\npolicy: {policy_name}   controller: {controller_kind}   episodes per row: {args.episodes}   "
+          f"seed: {args.seed}\n")
     print(markdown_table(rows, controller))
     print(f"\nwall time {time.time() - t_all:.1f} s on {where}")
     if args.json_file:
-        out = {"policy": policy_name, "suite": args.suite, "seed": args.seed, "devices": where, "rows": rows}
+        out = {"policy": policy_name, "controller": controller_kind, "suite": args.suite, "seed": args.seed,
+               "devices": where, "rows": rows}
         Path(args.json_file).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json_file).write_text(json.dumps(out, indent=2))
     if args.plots and args.suite == "robustness":

@@ -10,10 +10,11 @@ Functional, gymnax-1.0-style contract, vmappable over environments::
 One agent step, top to bottom (`step_env`): the action places the next waypoint 5 m ahead (eq 3.26-3.27) and
 defines the alternative path (`quadjax.env.actions.offset`); 10 simulation steps (a `lax.scan` of
 `simulation_substep` over a `SubstepCarry`) each project the quadcopter on the alternative path, run the
-controller (eq 3.2-3.22) and one RK4 step (eq 2.2-2.16), then project on the original path for the path error,
-check collision and success, and add the reward (eq 3.31) to the agent step's `StepTotals`; finally the LiDAR
-is scanned (eq 3.30) and the observation (eq 3.28-3.29) built. The collision-avoidance term uses the scan of
-the observation the action was taken on (as the original, ERRATA).
+controller (eq 3.2-3.22; ``EnvParams.controller`` picks the kind, `quadjax.sim.controller`) and one RK4 step
+(eq 2.2-2.16), then project on the original path for the path error, check collision and success, and add the
+reward (eq 3.31) to the agent step's `StepTotals`; finally the LiDAR is scanned (eq 3.30) and the observation
+(eq 3.28-3.29) built. The collision-avoidance term uses the scan of the observation the action was taken on (as
+the original, ERRATA).
 
 Perturbations (`quadjax.worlds.perturb`) enter through the hooks of a `quadjax.worlds.perturb.Perturbation`
 (wind and gusts, moving spheres, the true model, LiDAR noise). Without them (``EnvParams.perturb`` None, the
@@ -44,9 +45,10 @@ from quadjax.runtime.cond import any_cond, where_tree
 from quadjax.sim import lidar as qlidar
 from quadjax.sim import path as qpath
 from quadjax.sim import vec3
-from quadjax.sim.controller import ControllerState, control, init_controller
+from quadjax.sim.controller import ControllerState, check_kind, init_memory
+from quadjax.sim.controller import command as control_command
 from quadjax.sim.dynamics import rotation_matrix, safe_step
-from quadjax.sim.params import ControllerGains, QuadParams, check_range
+from quadjax.sim.params import ControllerGains, DobGains, QuadParams, check_range
 from quadjax.worlds import perturb as qperturb
 from quadjax.worlds import scenarios as qscen
 
@@ -57,8 +59,9 @@ MAX_LIDAR_HISTORY = 16  # EnvParams.lidar_history: at most this many stacked sca
 #: the value network reads those, and a policy runs without them (`quadjax.agents.networks.ActorCritic`).
 OBSERVATION_OPTIONS = ("lidar_history", "lidar_history_stride", "lidar_memory", "lidar_memory_stride")
 #: `EnvParams` fields that define what the policy's action means (and the lookahead point its navigation vector
-#: points to): they travel with it too.
-ACTION_OPTIONS = ("action", "waypoint_radius_m", "slow_radius_m", "lookahead_m", "action_scale_m")
+#: points to, and the controller kind that flies it): they travel with it too.
+ACTION_OPTIONS = ("action", "waypoint_radius_m", "slow_radius_m", "lookahead_m", "action_scale_m", "controller",
+                  "dob")
 MAX_LIDAR_MEMORY = 64  # EnvParams.lidar_memory: at most this many registered scans
 MEMORY_RETURNS = 64  # lidar_memory: of each scan's 225 returns, the nearest this many are kept
 MAX_CRITIC_SPHERES = 64  # EnvParams.critic_spheres: at most this many
@@ -97,6 +100,7 @@ class EnvParams:
     scenario_weights: jax.Array  # (M,) sampling weights of the mixture
     quad: QuadParams = QuadParams()
     gains: ControllerGains = ControllerGains()
+    dob: DobGains = DobGains()  # the "dob" controller kind's gains and limits (unused by the thesis's)
     reward: qreward.RewardParams = qreward.RewardParams()
     lookahead_m: float = 5.0  # Delta (Table 3.4)
     action_scale_m: float = 10.0  # c_n, c_b = 10 m * a (ERRATA)
@@ -138,6 +142,10 @@ class EnvParams:
     action: str = struct.field(pytree_node=False, default="offset")
     waypoint_radius_m: float = 5.0
     slow_radius_m: float = 2.0
+    # The controller kind (`quadjax.sim.controller.CONTROLLERS`): "thesis", the thesis's path-following controller
+    # (eq 3.2-3.22), or "dob", the disturbance-observer controller (`quadjax.sim.controller.control_dob`, gains
+    # ``dob``), which holds the path in wind and under model error.
+    controller: str = struct.field(pytree_node=False, default="thesis")
 
     def validate(self) -> EnvParams:
         o = "EnvParams"
@@ -145,6 +153,7 @@ class EnvParams:
             self.perturb.validate()
         self.quad.validate()
         self.gains.validate()
+        self.dob.validate()
         self.reward.validate()
         check_range(o, "lookahead_m", self.lookahead_m, 0.0, 100.0, low_inclusive=False)
         check_range(o, "action_scale_m", self.action_scale_m, 0.0, 100.0)
@@ -169,6 +178,7 @@ class EnvParams:
         check_range(o, "critic_spheres", self.critic_spheres, 0, MAX_CRITIC_SPHERES)
         if self.action not in qregistry.ACTIONS:
             raise ValueError(f"EnvParams.action = {self.action!r}: allowed {', '.join(qregistry.ACTIONS)}")
+        check_kind(self.controller)
         check_range(o, "waypoint_radius_m", self.waypoint_radius_m, 0.0, 100.0, low_inclusive=False)
         check_range(o, "slow_radius_m", self.slow_radius_m, 0.0, 100.0, low_inclusive=False)
         w = np.asarray(self.scenario_weights)
@@ -333,9 +343,9 @@ def simulation_substep(fixed: SubstepConstants, carry: SubstepCarry,
     # waypoint reference: the closest point on the action's reference path, and the path there
     u_follow, p_ref, d_ref, feedforward, heading, speed = fixed.kind.follow(
         fixed.reference, path, carry.quad[0:3], carry.u_path, carry.u_follow, params)
-    # controller (eq 3.2-3.22) with the nominal model
-    thrust, memory = control(carry.quad, p_ref, d_ref, feedforward, carry.memory, params.gains, params.quad,
-                             heading, speed)
+    # controller (eq 3.2-3.22, or the kind params.controller, `quadjax.sim.controller`) with the nominal model
+    thrust, memory = control_command(params.controller, carry.quad, p_ref, d_ref, feedforward, carry.memory,
+                                     params.gains, params.dob, params.quad, heading, speed)
     # one RK4 step (eq 2.2-2.16) of the true model, the drag acting on the velocity relative to the air
     quad, diverged = safe_step(carry.quad, thrust, fixed.true_quad, dt, disturbance.wind)
     # projection on the original path: progress and path error
@@ -474,7 +484,7 @@ class QuadEnv:
         state = EnvState(
             world=world,
             quad=quad,
-            memory=init_controller(p_closest - pos),
+            memory=init_memory(params.controller, p_closest - pos),
             offset=action_kind(params).init(pos),
             u_path=u0,
             u_follow=u0,

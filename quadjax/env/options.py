@@ -2,8 +2,8 @@
 
 `quadjax.env.make(scenario, **options)` and a training config's ``env_overrides`` (YAML) both go through here:
 
-- every name is checked against `EnvParams` (its scalar fields; ``quad``, ``gains`` and ``reward``, mappings of
-  the nested dataclasses' fields; ``perturb``, `quadjax.worlds.perturb` ranges; ``max_obstacles`` and
+- every name is checked against `EnvParams` (its scalar fields; ``quad``, ``gains``, ``dob`` and ``reward``,
+  mappings of the nested dataclasses' fields; ``perturb``, `quadjax.worlds.perturb` ranges; ``max_obstacles`` and
   ``start_noise_m``, which act on the scenarios), and an unknown name is an error that lists the allowed ones
   (`quadjax.runtime.fields.check_names`);
 - every value is coerced to the Python type of the field's default (`quadjax.runtime.fields.coerce`: int <->
@@ -28,10 +28,11 @@ from typing import Any
 from quadjax.env import reward as qreward
 from quadjax.env.core import EnvParams
 from quadjax.runtime import fields
-from quadjax.sim.params import ControllerGains, QuadParams
+from quadjax.sim.params import ControllerGains, DobGains, QuadParams
 
 #: Options that are mappings of a nested dataclass's fields.
-NESTED: dict[str, type] = {"quad": QuadParams, "gains": ControllerGains, "reward": qreward.RewardParams}
+NESTED: dict[str, type] = {"quad": QuadParams, "gains": ControllerGains, "reward": qreward.RewardParams,
+                           "dob": DobGains}
 #: Options that are not `EnvParams` scalars: the perturbation ranges and two that act on the scenarios.
 SPECIAL = ("perturb", "max_obstacles", "start_noise_m")
 #: `EnvParams` scalar fields that may be set by name (every field but the scenarios and the nested ones).

@@ -99,3 +99,44 @@ class ControllerGains:
         check_range(o, "a_vel_max", self.a_vel_max, 0.0, None, low_inclusive=False)
         check_range(o, "anti_windup_mps2", self.anti_windup_mps2, 0.0, None)
         return self
+
+
+@struct.dataclass
+class DobGains:
+    """Gains and limits of the disturbance-observer controller (`quadjax.sim.controller`, kind ``"dob"``).
+
+    Not in the thesis. The cruise speed is the thesis's ``ControllerGains.speed_des_mps`` (eq 3.7); everything
+    else the kind uses is here. The limits come from the vehicle (tilt, rotor thrust), not fixed accelerations.
+    """
+
+    observer_tau_s: float = 0.05  # time constant of the disturbance observer's low-pass [s]
+    kp_pos: Vec3 = (1.6, 1.6, 1.6)  # position error -> velocity correction [1/s]
+    kv: Vec3 = (5.0, 5.0, 5.0)  # velocity error -> acceleration [1/s]
+    correction_max_mps: float = 3.0  # cap on the position loop's velocity correction [m/s]
+    along_accel_max_mps2: float = 3.0  # cap on the along-path part of the velocity loop's acceleration [m/s^2]
+    tilt_max_deg: float = 70.0  # maximum tilt of the thrust axis from the vertical (collective m g / cos 70 = 2.9 m g)
+    thrust_margin: float = 0.9  # fraction of 4 F_max the collective thrust may use (the rest is for torque)
+    attitude_frequency_radps: float = 18.0  # attitude PD: K_p = I w_n^2, K_d = 2 I xi w_n (eq 3.23-3.25)
+    attitude_damping: float = 1.0
+    disturbance_max_mps2: float = 30.0  # the estimate is clipped to this norm [m/s^2]
+
+    @classmethod
+    def create(cls, **overrides: Any) -> DobGains:
+        """Build from the defaults plus overrides, validated (raises `ValueError` naming the field)."""
+        return cls(**overrides).validate()
+
+    def validate(self) -> DobGains:
+        """Check every concrete field against its allowed range; returns self."""
+        o = "DobGains"
+        check_range(o, "observer_tau_s", self.observer_tau_s, 0.0, 100.0)
+        for name in ("kp_pos", "kv"):
+            check_length(o, name, getattr(self, name), 3)
+            check_range(o, name, getattr(self, name), 0.0, None)
+        check_range(o, "correction_max_mps", self.correction_max_mps, 0.0, 100.0)
+        check_range(o, "along_accel_max_mps2", self.along_accel_max_mps2, 0.0, 100.0)
+        check_range(o, "tilt_max_deg", self.tilt_max_deg, 0.0, 80.0, low_inclusive=False)
+        check_range(o, "thrust_margin", self.thrust_margin, 0.0, 1.0, low_inclusive=False)
+        check_range(o, "attitude_frequency_radps", self.attitude_frequency_radps, 0.0, 1000.0, low_inclusive=False)
+        check_range(o, "attitude_damping", self.attitude_damping, 0.0, 100.0, low_inclusive=False)
+        check_range(o, "disturbance_max_mps2", self.disturbance_max_mps2, 0.0, 1000.0)
+        return self

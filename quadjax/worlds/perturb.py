@@ -14,9 +14,11 @@ longer program differently), a little slower.
   at a distance uniform in (0, d_max) when that is nearer than the true one.
 * **Wind**: the air moves with velocity w = w_mean + g(t) in the world frame, and the linear drag of eq 2.13
   acts on the velocity relative to the air, D (nu - R^T w) (a drone in steady wind drifts with it until the
-  controller holds it). w_mean is horizontal, of speed ``wind_mps`` in a random direction; the gust g is an
-  Ornstein-Uhlenbeck process per axis with stationary standard deviation ``gust_mps`` and correlation time
-  ``gust_tau_s``, advanced exactly every simulation step, seeded per episode.
+  controller holds it). w_mean is horizontal, of speed ``wind_mps`` in a random direction, plus a vertical
+  component ``wind_vertical_mps`` (signed, up positive; default off); the gust g is an Ornstein-Uhlenbeck process
+  per axis with stationary standard deviation ``gust_mps`` and correlation time ``gust_tau_s``, advanced exactly
+  every simulation step, seeded per episode. The robustness suite's wind (`quadjax.evaluation.robustness`) makes
+  the turbulence grow with the mean: ``gust_mps`` = ``wind_mps`` / 2.
 * **Model mismatch**: the dynamics use mass, inertia, linear drag and thrust limits scaled per episode by
   ``mass_scale``, ``inertia_scale``, ``drag_scale``, ``thrust_scale``; the controller keeps the nominal model.
 * **Moving spheres**: every sphere of the world moves as c(t) = c_0 + v t + s sin(2 pi t / T), with a
@@ -56,6 +58,7 @@ MAGNITUDES = ("lidar_noise_m", "lidar_noise_frac", "wind_mps", "gust_mps", "sphe
               "sphere_cross_mps")
 SCALES = ("mass_scale", "inertia_scale", "drag_scale", "thrust_scale")
 SCALARS = ("gust_tau_s", "sphere_sway_period_s", "sphere_cross_eta_mps")  # single values, not ranges
+SIGNED = ("wind_vertical_mps",)  # ranges of a signed quantity, within +-1000
 
 
 @struct.dataclass
@@ -69,6 +72,7 @@ class Perturbations:
     wind_mps: Range = (0.0, 0.0)  # mean wind speed (horizontal, random direction) [m/s]
     gust_mps: Range = (0.0, 0.0)  # gusts: stationary standard deviation per axis [m/s]
     gust_tau_s: float = 2.0  # gusts: correlation time [s]
+    wind_vertical_mps: Range = (0.0, 0.0)  # mean vertical wind, up positive (signed) [m/s]
     mass_scale: Range = (1.0, 1.0)  # true mass / nominal
     inertia_scale: Range = (1.0, 1.0)
     drag_scale: Range = (1.0, 1.0)  # linear and rotational drag
@@ -89,12 +93,14 @@ class Perturbations:
 
     def validate(self) -> Perturbations:
         o = "Perturbations"
-        for name in PROBABILITIES + MAGNITUDES + SCALES:
+        for name in PROBABILITIES + MAGNITUDES + SIGNED + SCALES:
             lo, hi = getattr(self, name)
             if name in PROBABILITIES:
                 check_range(o, name, (lo, hi), 0.0, 1.0)
             elif name in MAGNITUDES:
                 check_range(o, name, (lo, hi), 0.0, 1000.0)
+            elif name in SIGNED:
+                check_range(o, name, (lo, hi), -1000.0, 1000.0)
             else:
                 check_range(o, name, (lo, hi), 0.0, 100.0, low_inclusive=False)
             if isinstance(lo, float) and isinstance(hi, float) and lo > hi:
@@ -181,7 +187,9 @@ def sample(key: jax.Array, p: Perturbations, quad: QuadParams, centers: jax.Arra
     and ``u_start`` (the start's path parameter) time the crossing spheres (`crossing`)."""
     k = jax.random.split(key, 16)
     heading = jax.random.uniform(k[0], (), jnp.float32, -jnp.pi, jnp.pi)
-    wind = _uniform(k[1], p.wind_mps) * jnp.stack([jnp.cos(heading), jnp.sin(heading), 0.0])
+    speed = _uniform(k[1], p.wind_mps)
+    vertical = _uniform(jax.random.fold_in(key, 18), p.wind_vertical_mps)  # its own stream: the others unchanged
+    wind = jnp.stack([speed * jnp.cos(heading), speed * jnp.sin(heading), vertical])
     gust_mps = _uniform(k[2], p.gust_mps)
     gust = gust_mps * jax.random.normal(k[3], (3,))  # start in the stationary distribution
     n = centers.shape[0]

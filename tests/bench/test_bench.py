@@ -19,9 +19,17 @@ def test_bench_sim_prints_one_json_object(capsys):
     assert result["cpu"] is None or result["cpu"].endswith(("avx512f", "avx2", "avx", "sse4_2", "baseline"))
 
 
+def test_bench_sim_takes_the_controller_kind(capsys):
+    argv = ["sim", "--num-envs", "2", "--agent-steps", "2", "--scenario", "beginner", "--controller", "dob", "--json"]
+    assert bench.main(argv) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["controller"] == "dob" and result["sim_steps_per_s"] > 0
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
+        (["sim", "--controller", "pid"], "--controller pid: allowed thesis, dob"),
         (["sim", "--num-envs", "0"], "--num-envs 0: must be >= 1"),
         (["train", "--num-seeds", "0"], "--num-seeds 0: must be >= 1"),
         (["train", "--devices", "0"], "--devices 0: must be >= 1"),

@@ -104,3 +104,20 @@ def test_baseline_policies_run_on_a_custom_world(world_file, tmp_path, policy):
     assert rc == 0
     (row,) = json.loads(out.read_text())["rows"]
     assert row["success_rate"] == 1.0, row
+
+
+def test_controller_flag_picks_the_controller_kind(world_file, tmp_path, capsys):
+    """``--controller dob`` flies the (zero-action) policy with the disturbance-observer controller; the JSON and
+    the header name the kind; an unknown kind exits before compiling."""
+    out = tmp_path / "r.json"
+    rc = evaluate.main(["--suite", "custom", "--scenario-file", str(world_file), "--policy", "zero",
+                        "--controller", "dob", "--episodes", "2", "--json", str(out)])
+    assert rc == 0
+    assert "controller: dob" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert data["controller"] == "dob"
+    (row,) = data["rows"]
+    assert row["success_rate"] == 1.0 and row["ape_m"] < 0.2, row
+    with pytest.raises(SystemExit):
+        evaluate.main(["--suite", "robustness", "--controller", "pid"])
+    assert "--controller pid: allowed thesis, dob" in capsys.readouterr().err

@@ -117,6 +117,23 @@ def test_constant_wind_terminal_velocity_is_the_wind_by_the_drag_balance():
     np.testing.assert_array_equal(still, np.asarray(dynamics.derivative(jnp.zeros(12), hover, quad)))
 
 
+def test_vertical_wind_is_drawn_in_its_signed_range_on_its_own_stream():
+    """``wind_vertical_mps`` (off by default) sets the mean wind's z component; the horizontal draw is unchanged."""
+    quad, centers = QuadParams(), jnp.zeros((4, 3))
+    path = qscen.generate_world(jax.random.PRNGKey(0), qscen.named_spec("beginner")).path
+    keys = jax.random.split(jax.random.PRNGKey(1), 256)
+
+    def winds(**ranges):
+        p = perturb.Perturbations.create(wind_mps=(1.0, 3.0), **ranges)
+        return np.asarray(jax.vmap(lambda k: perturb.sample(k, p, quad, centers, path, jnp.float32(0.0)).wind)(keys))
+
+    off, up = winds(), winds(wind_vertical_mps=(-2.0, 3.0))
+    assert np.all(off[:, 2] == 0.0)
+    np.testing.assert_array_equal(off[:, 0:2], up[:, 0:2])
+    assert up[:, 2].min() >= -2.0 and up[:, 2].max() <= 3.0 and up[:, 2].std() > 1.0
+    assert perturb.Perturbations().wind_vertical_mps == (0.0, 0.0)
+
+
 def test_model_mismatch_scales_the_true_model_and_newton_holds():
     quad = QuadParams()
     true = perturb.scaled_quad(quad, jnp.float32(2.0), jnp.float32(1.5), jnp.float32(0.5), jnp.float32(0.8))
@@ -223,6 +240,8 @@ def test_perturbations_off_change_nothing_and_none_is_the_default():
     ({"gust_tau_s": 0.0}, "gust_tau_s"),
     ({"sphere_cross_eta_mps": -1.0}, "sphere_cross_eta_mps"),
     ({"wind": 3.0}, "unknown perturbation"),
+    ({"wind_vertical_mps": (-2000.0, 0.0)}, "wind_vertical_mps"),
+    ({"wind_vertical_mps": (1.0, -1.0)}, "low must be <= high"),
 ])
 def test_bad_perturbation_ranges_are_one_line_errors(ranges, word):
     with pytest.raises(ValueError, match=word) as err:
@@ -237,8 +256,19 @@ def test_robustness_suite_rows_levels_and_figure(tmp_path):
     from quadjax.evaluation import robustness
 
     rows = robustness.rows()
-    assert len(rows) == len(robustness.WORLDS) * (1 + sum(len(v) - 1 for v in robustness.LEVELS.values()))
+    first = len(robustness.WORLDS) * (1 + sum(len(v) - 1 for v in robustness.LEVELS.values()))
+    added = sum(len(v) for kinds in robustness.ADDED.values() for v in kinds.values()) + 1  # + beginner/off
+    assert len(rows) == first + added and len({r[0] for r in rows}) == len(rows)
     assert all(len(v) >= 4 and v[0] == 0.0 for v in robustness.LEVELS.values())  # off to severe
+    # the first version's rows keep their places (their seeds); the added ones follow, named world/kind=level
+    assert [r[0] for r in rows[:3]] == ["intermediate/off", "intermediate/lidar_noise=0.25",
+                                        "intermediate/lidar_noise=0.5"]
+    assert [r[0] for r in rows[first:first + 5]] == ["beginner/off"] + [f"beginner/wind={w}" for w in (2, 4, 6, 8)]
+    names = {r[0] for r in rows}
+    assert {f"{w}/wind={v}" for w in ("intermediate", "expert") for v in (2, 4, 6, 8)} <= names
+    assert {"intermediate/mismatch=0.3", "expert/mismatch=0.3"} <= names
+    assert robustness.world_levels("beginner") == {"wind": (0.0, 2.0, 4.0, 6.0, 8.0)}
+    assert robustness.perturbation("wind", 8.0).gust_mps == (4.0, 4.0)  # turbulence grows with the mean
     assert robustness.row_perturbation("off", 0.0) == perturb.Perturbations()
     mismatch = robustness.perturbation("mismatch", 0.2)
     assert mismatch.mass_scale == (0.8, 1.2) and mismatch.thrust_scale == (0.8, 1.2)
@@ -252,6 +282,7 @@ def test_robustness_suite_rows_levels_and_figure(tmp_path):
 
 def test_evaluate_robustness_suite_end_to_end(tmp_path, capsys):
     import json
+
     from quadjax.cli import evaluate
 
     out = tmp_path / "r.json"
