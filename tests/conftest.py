@@ -44,7 +44,35 @@ def slow_enabled(config: pytest.Config) -> bool:
     return os.environ.get("QUADJAX_RUN_SLOW") == "1" or ("slow" in expr and "not slow" not in expr)
 
 
+#: The test files that take longest on an empty compilation cache (`pytest --durations`), longest first. They are
+#: collected first, so that pytest-xdist (``--dist loadfile`` hands out whole files in collection order) starts
+#: them at once and the short files fill the workers' remaining time, instead of one long file running alone at
+#: the end.
+LONGEST_FIRST = (
+    "test_tutorial.py",
+    "training/test_train.py",
+    "evaluation/test_evaluate_cli.py",
+    "training/test_scaling.py",
+    "training/test_ppo.py",
+    "worlds/test_perturb.py",
+    "env/test_observation_options.py",
+    "evaluation/test_regression.py",
+    "agents/test_baselines.py",
+    "env/test_controller_kind.py",
+    "evaluation/test_evaluation.py",
+    "bench/test_bench.py",
+    "env/test_env.py",
+)
+
+
+def _file_rank(item: pytest.Item) -> int:
+    name = item.path.relative_to(REPO_ROOT / "tests").as_posix() if item.path.is_relative_to(REPO_ROOT / "tests") \
+        else item.path.name
+    return LONGEST_FIRST.index(name) if name in LONGEST_FIRST else len(LONGEST_FIRST)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    items.sort(key=_file_rank)  # stable: each file's tests keep their order
     if slow_enabled(config):
         return
     skip = pytest.mark.skip(reason="slow: run with `pytest -m slow` or QUADJAX_RUN_SLOW=1")

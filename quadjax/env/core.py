@@ -313,6 +313,9 @@ class SubstepConstants:
     reach2: jax.Array  # (K,) (r + safety_radius_m)^2 per sphere slot, -inf for an empty slot
     r_ca: jax.Array  # the collision-avoidance term of eq 3.31, of the scan the action was taken on (ERRATA)
     time_limit: jax.Array  # int32 simulation steps this episode may last
+    # the path's clearance ahead of the agent step's start (`quadjax.env.reward.path_clearance`); None when the
+    # needless-offset term is off (RewardParams.off_path_per_m = 0)
+    path_clearance: jax.Array | None = None
 
     @classmethod
     def of(cls, state: EnvState, kind: Any, reference: Any, params: EnvParams,
@@ -330,6 +333,9 @@ class SubstepConstants:
             reach2=jnp.where(world.mask, jnp.square(world.radii + params.safety_radius_m), -jnp.inf),
             r_ca=qreward.collision_avoidance(state.lidar, params.reward),
             time_limit=jnp.round(world.time_limit_scale * params.max_sim_steps).astype(jnp.int32),
+            path_clearance=None if not params.reward.off_path_per_m else qreward.path_clearance(
+                world.path, state.u_path, world.centers, world.radii, world.mask, params.safety_radius_m,
+                params.reward.clear_lookahead_m),
         )
 
 
@@ -363,6 +369,8 @@ def simulation_substep(fixed: SubstepConstants, carry: SubstepCarry,
     # reward (eq 3.31, 3.36) and the progress term (0 with the thesis's constants)
     reward = qreward.step_reward(path_error, fixed.r_ca, crashed, params.reward)
     reward = reward + qreward.progress_reward(u_path - carry.u_path, params.reward)
+    if fixed.path_clearance is not None:
+        reward = reward + qreward.needless_offset_penalty(path_error, fixed.path_clearance, params.reward)
     # the step applies only while the episode runs
     alive = carry.alive
     sim_step = carry.sim_step + alive.astype(jnp.int32)

@@ -1,8 +1,11 @@
 """Reward function (thesis 3.3.4, eq 3.31-3.36; constants of ERRATA "Reward", which fixes Table 3.6).
 
 Per simulation step r = lambda r_pf + (1 - lambda) r_ca + r_collision (eq 3.31); the agent receives the sum
-over its 10 simulation steps divided by 10 (ERRATA; eq 3.32 up to that scale). Not in the thesis: a progress
-term r_p (`progress_reward`, off by default) for the spherical action of its further work (5.2).
+over its 10 simulation steps divided by 10 (ERRATA; eq 3.32 up to that scale). Not in the thesis, both off by
+default: a progress term r_p (`progress_reward`) for the spherical action of its further work (5.2), and a
+needless-offset term r_o (`needless_offset_penalty`) that charges distance from the path where the path ahead is
+clear of spheres (eq 3.33's logarithm barely separates 3 m from 12 m off the path, which a waypoint that can go
+anywhere exploits).
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from quadjax.sim import path as qpath
+from quadjax.sim import vec3
 from quadjax.sim.lidar import ray_angles_deg
 from quadjax.sim.params import check_range
 
@@ -36,6 +41,16 @@ class RewardParams:
     # simulation step, the term thesis 5.2 says a waypoint that can hover or turn back needs
     # (`quadjax.env.actions.spherical`); negative when the quadcopter backs up.
     progress_per_m: float = 0.0
+    # Needless offset (not in the thesis; 0: off, and none of it compiled):
+    # r_o = -off_path_per_m * max(0, e - off_path_free_m) * clear per simulation step, e the path error and clear in
+    # [0, 1] how clear of spheres the path is over the next clear_lookahead_m (`path_clearance`; 0 within
+    # clear_margin_lo_m of the safety radius, 1 beyond clear_margin_hi_m). Uses the world's spheres (privileged):
+    # only the reward sees them, not the actor.
+    off_path_per_m: float = struct.field(pytree_node=False, default=0.0)
+    off_path_free_m: float = 1.0
+    clear_lookahead_m: float = 15.0
+    clear_margin_lo_m: float = 0.5
+    clear_margin_hi_m: float = 2.0
 
     @classmethod
     def create(cls, **overrides: Any) -> RewardParams:
@@ -54,6 +69,14 @@ class RewardParams:
         check_range(o, "r_collision", self.r_collision, None, 0.0)
         check_range(o, "r_min", self.r_min, None, 0.0)
         check_range(o, "progress_per_m", self.progress_per_m, 0.0, 1000.0)
+        check_range(o, "off_path_per_m", self.off_path_per_m, 0.0, 100.0)
+        check_range(o, "off_path_free_m", self.off_path_free_m, 0.0, 100.0)
+        check_range(o, "clear_lookahead_m", self.clear_lookahead_m, 0.0, 200.0)
+        check_range(o, "clear_margin_lo_m", self.clear_margin_lo_m, 0.0, 100.0)
+        check_range(o, "clear_margin_hi_m", self.clear_margin_hi_m, 0.0, 100.0, low_inclusive=False)
+        if not self.clear_margin_hi_m > self.clear_margin_lo_m:
+            raise ValueError(f"RewardParams.clear_margin_hi_m = {self.clear_margin_hi_m}: must exceed "
+                             f"clear_margin_lo_m = {self.clear_margin_lo_m}")
         return self
 
 
@@ -98,3 +121,27 @@ def progress_reward(du_m: jax.Array, params: RewardParams) -> jax.Array:
     """r_p = progress_per_m * du: the arc length gained on the original path in one simulation step (0 with
     the thesis's constants)."""
     return params.progress_per_m * du_m
+
+
+#: Points of the path ahead at which `path_clearance` measures the spheres.
+CLEARANCE_SAMPLES = 6
+
+
+def path_clearance(path: qpath.Path, u: jax.Array, centers: jax.Array, radii: jax.Array, mask: jax.Array,
+                   safety_m: jax.Array | float, lookahead_m: jax.Array | float) -> jax.Array:
+    """Smallest free distance min_j min_k (|q_j - c_k| - r_k) - safety over the path points q_j at arc lengths
+    u + j lookahead / (CLEARANCE_SAMPLES - 1), j = 0..CLEARANCE_SAMPLES - 1 (clipped to the path's end), and
+    the active spheres k; a large number when no sphere is active."""
+    s = jnp.minimum(u + jnp.linspace(0.0, 1.0, CLEARANCE_SAMPLES) * lookahead_m, path.length)
+    points = jax.vmap(lambda si: qpath.evaluate(path, si)[0])(s)  # (J, 3)
+    gaps = vec3.norm(points[:, None, :] - centers[None, :, :]) - radii[None, :] - safety_m  # (J, K)
+    return jnp.min(jnp.where(mask[None, :], gaps, 1e6))
+
+
+def needless_offset_penalty(path_error_m: jax.Array, clearance_m: jax.Array, params: RewardParams) -> jax.Array:
+    """r_o = -off_path_per_m * max(0, e - off_path_free_m) * clear, clear = clip((g - lo) / (hi - lo), 0, 1) of
+    the path's clearance g (`path_clearance`): distance from a path that is clear is charged linearly, distance
+    from a path that a sphere blocks is free."""
+    clear = jnp.clip((clearance_m - params.clear_margin_lo_m) / (params.clear_margin_hi_m - params.clear_margin_lo_m),
+                     0.0, 1.0)
+    return -params.off_path_per_m * jnp.maximum(path_error_m - params.off_path_free_m, 0.0) * clear

@@ -14,6 +14,12 @@ name, so a training config cannot select them, and no training world comes from 
   and 10 m before the end, every two at least 4 m apart surface to surface (passages stay open).
 * ``slalom`` -- 5 spheres (r 4-6 m) every 20-26 m, each covering the path from alternating sides (centre
   1.5-3 m short of its radius off the path, the side flipping by 180 degrees +- 30 from one to the next).
+* ``chicane`` -- two detours in opposite directions in quick succession: 2 spheres (r 4.5-6.5 m) around the path's
+  middle, each covering the path by 2-3.5 m from opposite sides (180 degrees +- 20), the second placed where the
+  passage between their surfaces is 2.5-5 m beyond both safety radii.
+* ``open_clutter`` -- 25-40 spheres (r 1-3 m) in a 12 m tube around the path whose surfaces stay at least 2.5 m from
+  the waypoint polyline (about 1.5 m from the QPMI path, which bends off it by up to ~1 m), beyond the 1 m safety
+  radius: the path is clear and needs no detour (a follower that leaves it only pays).
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ import numpy as np
 
 from quadjax.worlds import scenarios as qscen
 
-FAMILIES = ("wall_gap", "forest", "slalom")
+FAMILIES = ("wall_gap", "forest", "slalom", "chicane", "open_clutter")
 NOVEL_CAPACITY = 64  # obstacle slots: up to 58 fixed spheres
 SEGMENT_M = 30.0
 NUM_SEGMENTS = 4
@@ -133,7 +139,50 @@ def slalom(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return wp, np.asarray(centers), np.asarray(radii)
 
 
-GENERATORS = {"wall_gap": wall_gap, "forest": forest, "slalom": slalom}
+def chicane(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    wp = _path(rng)
+    pts, tan, s = _polyline(wp)
+    r = rng.uniform(4.5, 6.5, size=2)
+    d = r - rng.uniform(2.0, 3.5, size=2)  # centre distance from the path
+    reach = r[0] + r[1] + 2.0 + rng.uniform(2.5, 5.0)  # surface-to-surface passage beyond both safety radii
+    u = rng.uniform(0.4, 0.5) * s[-1]
+    us = [u, u + np.sqrt(max(reach**2 - (d[0] + d[1]) ** 2, 1.0))]
+    side = rng.uniform(0.0, 2.0 * np.pi)
+    sides = [side, side + np.pi + np.deg2rad(rng.uniform(-20.0, 20.0))]
+    centers = []
+    for ui, di, si in zip(us, d, sides, strict=True):
+        i = int(np.clip(np.searchsorted(s, ui), 0, len(s) - 1))
+        h, v = _normal_plane(tan[i])
+        centers.append(pts[i] + di * (np.cos(si) * h + np.sin(si) * v))
+    return wp, np.asarray(centers), r
+
+
+def open_clutter(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    wp = _path(rng)
+    pts, tan, s = _polyline(wp)
+    length = s[-1]
+    target = int(rng.integers(25, 41))
+    centers: list[np.ndarray] = []
+    radii: list[float] = []
+    for _ in range(4000):
+        if len(centers) >= target:
+            break
+        i = int(np.clip(np.searchsorted(s, rng.uniform(15.0, length - 10.0)), 0, len(s) - 1))
+        h, v = _normal_plane(tan[i])
+        r = rng.uniform(1.0, 3.0)
+        rho, phi = max(12.0 * np.sqrt(rng.uniform()), r + 2.5), rng.uniform(0.0, 2.0 * np.pi)
+        c = pts[i] + rho * (np.cos(phi) * h + np.sin(phi) * v)
+        if np.min(np.linalg.norm(pts - c, axis=1)) - r < 2.5:  # a bend brought the path closer
+            continue
+        if centers and np.min(np.linalg.norm(np.asarray(centers) - c, axis=1) - np.asarray(radii)) < r + 2.5:
+            continue
+        centers.append(c)
+        radii.append(r)
+    return wp, np.asarray(centers), np.asarray(radii)
+
+
+GENERATORS = {"wall_gap": wall_gap, "forest": forest, "slalom": slalom, "chicane": chicane,
+              "open_clutter": open_clutter}
 
 
 def family_specs(name: str, seed: int, count: int) -> list[qscen.ScenarioSpec]:

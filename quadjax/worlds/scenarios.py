@@ -20,6 +20,7 @@ import numpy as np
 from flax import struct
 
 from quadjax.sim import path as qpath
+from quadjax.sim import vec3
 
 WAYPOINT_CAPACITY = 32  # the helix has 26 waypoints
 OBSTACLE_CAPACITY = 16  # default: every named scenario except dead_end fits
@@ -79,18 +80,43 @@ class ClutterRange(NamedTuple):
     point's normal plane; a candidate closer than ``gap_m`` (surface to surface) to a sphere already placed is
     drawn again (PLACEMENT_TRIES times, then dropped), so passages stay open. Many small spheres: what a
     thesis training world (6 spheres of r 4-10 m) never shows, and what the 24-degree rays resolve only
-    near."""
+    near. ``path_clear_m`` > 0 keeps every sphere's surface at least that far from the path point it is offset
+    from (rho >= r + path_clear_m): clutter that surrounds the path without blocking it."""
 
     count: int = 0
     radius_m: tuple[float, float] = (0.6, 2.5)
     half_length_m: float = 15.0
     tube_m: float = 11.0
     gap_m: float = 3.0
+    path_clear_m: float = 0.0
+
+
+class ChicaneRange(NamedTuple):
+    """A chicane (training world kind ``train_chicane``): ``count`` large spheres one after another along the
+    path, each covering the path from the side opposite to the previous one, so that the detours alternate.
+
+    Sphere i has radius r_i ~ U(radius_m) and its centre lies r_i - h_i off the path (h_i ~ U(cover_m): the path
+    runs h_i inside it), in the normal-plane direction psi_i = psi_{i-1} + pi + U(-30, 30) deg; the next sphere
+    follows at the arc length where the two spheres' surfaces leave a passage of w ~ U(passage_m) beyond both
+    safety radii. The first sits at u ~ U(0.3, 0.45) L. The thesis's worlds put spheres independently, so two
+    opposite detours in a row are rare in them."""
+
+    count: int = 0
+    radius_m: tuple[float, float] = (4.0, 7.0)
+    cover_m: tuple[float, float] = (1.5, 3.5)
+    passage_m: tuple[float, float] = (2.0, 6.0)
 
 
 NO_CLUTTER = ClutterRange()
 #: The ``train_clutter`` cluster: 10 spheres, r 0.6-2.5 m, over 30 m of path within 11 m of it.
 CLUTTER = ClutterRange(count=10)
+#: The ``train_clear_clutter`` cluster: 10 spheres, r 0.6-3 m, over 40 m of path, between 1.5 m (surface) and 12 m
+#: (centre) from it: the path stays clear, no detour is needed.
+CLEAR_CLUTTER = ClutterRange(count=10, radius_m=(0.6, 3.0), half_length_m=20.0, tube_m=12.0, gap_m=2.5,
+                             path_clear_m=1.5)
+NO_CHICANE = ChicaneRange()
+#: The ``train_chicane`` world: 2-3 alternating spheres.
+CHICANE = ChicaneRange(count=3)
 
 
 @struct.dataclass
@@ -123,7 +149,9 @@ class ScenarioSpec:
     cup_outer_max_m: jax.Array  # () shell radius <= this minus the sphere radius
     cup_ring: jax.Array  # () bool: CupRange.layout == "ring"
     clutter_count: jax.Array  # () int32: a cluster of this many small spheres (0 = none; see `_place_clutter`)
-    clutter_ranges: jax.Array  # (5,) ClutterRange's radius low/high, half_length_m, tube_m, gap_m
+    clutter_ranges: jax.Array  # (6,) ClutterRange's radius low/high, half_length_m, tube_m, gap_m, path_clear_m
+    chicane_count: jax.Array  # () int32: a chicane of U{2..chicane_count} spheres (0 = none; `_place_chicane`)
+    chicane_ranges: jax.Array  # (6,) ChicaneRange's radius, cover and passage low/high pairs
 
     @property
     def obstacle_capacity(self) -> int:
@@ -215,6 +243,7 @@ def random_spec(
     wall: tuple[int, int, float, float, float] = (0, 0, 1.0, 1.0, 0.0),
     cup: CupRange = NO_CUP,
     clutter: ClutterRange = NO_CLUTTER,
+    chicane: ChicaneRange = NO_CHICANE,
 ) -> ScenarioSpec:
     """A random-path scenario with randomly placed spheres.
 
@@ -224,13 +253,16 @@ def random_spec(
     midpoint, along a random direction of the normal plane (a training world that forces wide detours).
     ``cup`` adds a random concave shell of spheres at the midpoint (`CupRange`, `_place_cup`).
     ``clutter`` adds a cluster of small spheres around a stretch of the path (`ClutterRange`, `_place_clutter`).
+    ``chicane`` adds spheres that need alternating detours (`ChicaneRange`, `_place_chicane`).
     """
     if wall[1] > WALL_SLOTS or wall[0] > wall[1]:
         raise ValueError(f"wall count range {wall[:2]} must satisfy 0 <= min <= max <= {WALL_SLOTS}")
     _check_cup(cup, obstacle_capacity - RANDOM_SLOTS)
     _check_clutter(clutter)
-    if sum(bool(x) for x in (cup.count, wall[1], clutter.count)) > 1:
-        raise ValueError("a scenario can hold one of a wall, a cup or clutter (they share the first obstacle slots)")
+    _check_chicane(chicane)
+    if sum(bool(x) for x in (cup.count, wall[1], clutter.count, chicane.count)) > 1:
+        raise ValueError("a scenario can hold one of a wall, a cup, clutter or a chicane (they share the first "
+                         "obstacle slots)")
     if len(slots) > RANDOM_SLOTS:
         raise ValueError(f"at most {RANDOM_SLOTS} random obstacles, got {len(slots)}")
     return _spec(
@@ -245,7 +277,21 @@ def random_spec(
         wall=wall,
         cup=cup,
         clutter=clutter,
+        chicane=chicane,
     )
+
+
+def _check_chicane(chicane: ChicaneRange) -> None:
+    """One-line errors naming the bad `ChicaneRange` field and its allowed range."""
+    if chicane.count != 0 and not 2 <= chicane.count <= CUP_SLOTS:
+        raise ValueError(f"chicane count = {chicane.count} must be 0 or in [2, {CUP_SLOTS}]")
+    for field, high in (("radius_m", 50.0), ("cover_m", 50.0), ("passage_m", 50.0)):
+        lo, hi = getattr(chicane, field)
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi <= high):
+            raise ValueError(f"chicane {field} = ({lo}, {hi}) must satisfy 0 < low <= high <= {high}")
+    if chicane.cover_m[1] >= chicane.radius_m[0]:
+        raise ValueError(f"chicane cover_m = {chicane.cover_m}: its high must stay below radius_m's low "
+                         f"{chicane.radius_m[0]} (a sphere's centre stays off the path)")
 
 
 def _check_clutter(clutter: ClutterRange) -> None:
@@ -255,7 +301,7 @@ def _check_clutter(clutter: ClutterRange) -> None:
     lo, hi = clutter.radius_m
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi <= 50.0):
         raise ValueError(f"clutter radius_m = ({lo}, {hi}) must satisfy 0 < low <= high <= 50")
-    for field, high in (("half_length_m", 500.0), ("tube_m", 100.0), ("gap_m", 50.0)):
+    for field, high in (("half_length_m", 500.0), ("tube_m", 100.0), ("gap_m", 50.0), ("path_clear_m", 50.0)):
         value = getattr(clutter, field)
         if not (math.isfinite(value) and 0.0 <= value <= high):
             raise ValueError(f"clutter {field} = {value} must be in [0, {high}]")
@@ -296,6 +342,7 @@ def _spec(
     wall: tuple[int, int, float, float, float] = (0, 0, 1.0, 1.0, 0.0),
     cup: CupRange = NO_CUP,
     clutter: ClutterRange = NO_CLUTTER,
+    chicane: ChicaneRange = NO_CHICANE,
 ) -> ScenarioSpec:
     w = np.repeat(waypoints[-1:], WAYPOINT_CAPACITY, axis=0)
     w[: len(waypoints)] = waypoints
@@ -340,7 +387,10 @@ def _spec(
         cup_outer_max_m=f32(cup.outer_max_m),
         cup_ring=jnp.asarray(cup.layout == "ring"),
         clutter_count=jnp.asarray(clutter.count, jnp.int32),
-        clutter_ranges=f32([*clutter.radius_m, clutter.half_length_m, clutter.tube_m, clutter.gap_m]),
+        clutter_ranges=f32([*clutter.radius_m, clutter.half_length_m, clutter.tube_m, clutter.gap_m,
+                            clutter.path_clear_m]),
+        chicane_count=jnp.asarray(chicane.count, jnp.int32),
+        chicane_ranges=f32([*chicane.radius_m, *chicane.cover_m, *chicane.passage_m]),
     )
 
 
@@ -400,6 +450,10 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
             (mid, *[(1 / 6, 5 / 6, True)] * 5), radius_range_m=CLUTTER.radius_m, obstacle_capacity=cap,
             clutter=CLUTTER,
         )
+    if name == "train_clear_clutter":  # quadjax's extra training world: small spheres around a clear path
+        return random_spec((), obstacle_capacity=cap, clutter=CLEAR_CLUTTER)
+    if name == "train_chicane":  # quadjax's extra training world: spheres that need alternating detours
+        return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, chicane=CHICANE)
     if name == "horizontal":
         c, r = _stack_column(1)
         return fixed_spec([[0, 0, 0], [50, 0.1, 0], [100, 0, 0]], c, r, 5.0, obstacle_capacity, name)
@@ -425,6 +479,8 @@ SCENARIOS = (
     "train_deep_cups",
     "train_shells",
     "train_clutter",
+    "train_clear_clutter",
+    "train_chicane",
     "beginner",
     "beginner_off_path",
     "intermediate",
@@ -562,6 +618,7 @@ def generate_world(key: jax.Array, spec: ScenarioSpec) -> World:
     centers, radii, mask = _place_wall(k_wall, spec, path, spec.centers, spec.radii, spec.mask)
     centers, radii, mask = _place_cup(k_cup, spec, path, centers, radii, mask)
     centers, radii, mask = _place_clutter(k_clutter, spec, path, centers, radii, mask)
+    centers, radii, mask = _place_chicane(jax.random.fold_in(k_obs, 2), spec, path, centers, radii, mask)
     centers, radii, mask = _place_random_obstacles(k_obs, spec, path, centers, radii, mask)
     noise = jax.random.uniform(k_start, (3,), minval=-1.0, maxval=1.0) * spec.start_noise_m
     return World(
@@ -648,7 +705,7 @@ def _place_clutter(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, ma
     path), offset by rho (cos psi n + sin psi b) with rho = tube sqrt(U) (uniform over the disk); a candidate
     within ``gap_m`` (surface to surface) of a sphere already placed, or within r + 5 m of the path's end, is
     rejected; after PLACEMENT_TRIES rejections the slot stays empty."""
-    r_lo, r_hi, half_len, tube, gap = (spec.clutter_ranges[i] for i in range(5))
+    r_lo, r_hi, half_len, tube, gap, path_clear = (spec.clutter_ranges[i] for i in range(6))
     k_c, k_slots = jax.random.split(key)
     u_c = jax.random.uniform(k_c, (), minval=0.35, maxval=0.65) * path.length
     end = path.waypoints[path.num_waypoints - 1]
@@ -662,6 +719,7 @@ def _place_clutter(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, ma
                      0.0, path.length)
         r = jax.random.uniform(kr, (PLACEMENT_TRIES,), minval=r_lo, maxval=r_hi)
         rho = tube * jnp.sqrt(jax.random.uniform(krho, (PLACEMENT_TRIES,)))
+        rho = jnp.where(path_clear > 0.0, jnp.maximum(rho, r + path_clear), rho)
         psi = jax.random.uniform(kpsi, (PLACEMENT_TRIES,), maxval=2.0 * jnp.pi)
         base, _, nrm, bin_ = jax.vmap(lambda s: qpath.frame(path, s))(u)
         cand = base + rho[:, None] * (jnp.cos(psi)[:, None] * nrm + jnp.sin(psi)[:, None] * bin_)
@@ -669,6 +727,49 @@ def _place_clutter(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, ma
 
     keys = jax.random.split(k_slots, k)
     (centers, radii, mask), _ = jax.lax.scan(place, (centers, radii, mask), (jnp.arange(k), keys))
+    return centers, radii, mask
+
+
+def _place_chicane(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
+    """A chicane (`ChicaneRange`): U{2..chicane_count} spheres in the first slots, alternating sides. Sphere i + 1
+    follows sphere i by the arc length s at which their centres, d_i = r_i - h_i off the path on opposite
+    sides, are r_i + r_{i+1} + 2 safety + w apart: s = sqrt((r_i + r_{i+1} + 2 + w)^2 - (0.7 (d_i + d_{i+1}))^2)
+    (the sides differ by 180 +- 30 degrees as world-frame directions, and the path may turn between them: 0.7
+    keeps the passage open). A sphere past 12 m before the path's end is
+    dropped."""
+    r_lo, r_hi, h_lo, h_hi, w_lo, w_hi = (spec.chicane_ranges[i] for i in range(6))
+    k = min(CUP_SLOTS, centers.shape[0])
+    ks = jax.random.split(key, 6)
+    count = jax.random.randint(ks[0], (), jnp.minimum(2, spec.chicane_count), spec.chicane_count + 1)
+    r = jax.random.uniform(ks[1], (k,), minval=r_lo, maxval=r_hi)
+    d = r - jax.random.uniform(ks[2], (k,), minval=h_lo, maxval=h_hi)
+    w = jax.random.uniform(ks[3], (k,), minval=w_lo, maxval=w_hi)
+    reach = r[:-1] + r[1:] + 2.0 + w[:-1]
+    step = jnp.sqrt(jnp.maximum(reach**2 - (0.7 * (d[:-1] + d[1:])) ** 2, 1.0))
+    u0 = jax.random.uniform(ks[4], (), minval=0.3, maxval=0.45) * path.length
+    u = u0 + jnp.concatenate([jnp.zeros(1), jnp.cumsum(step)])
+    base, tan, nrm, bin_ = jax.vmap(lambda s: qpath.frame(path, s))(jnp.minimum(u, path.length))
+    psi0 = jax.random.uniform(jax.random.fold_in(key, 7), (), maxval=2.0 * jnp.pi)
+    first = jnp.cos(psi0) * nrm[0] + jnp.sin(psi0) * bin_[0]
+    jitter = jnp.deg2rad(jax.random.uniform(ks[5], (k,), minval=-30.0, maxval=30.0))
+
+    def next_side(previous, inputs):
+        # the side opposite the previous one as a world-frame vector in this point's normal plane (the n/b frame
+        # may turn fast along a random path), turned by the jitter about the tangent
+        t, n, jit = inputs
+        v = -previous - jnp.dot(-previous, t) * t
+        norm = vec3.norm(v)
+        v = jnp.where(norm > 1e-3, v / jnp.maximum(norm, 1e-6), n)
+        side = jnp.cos(jit) * v + jnp.sin(jit) * jnp.cross(t, v)
+        return side, side
+
+    _, later = jax.lax.scan(next_side, first, (tan[1:], nrm[1:], jitter[1:]))
+    sides = jnp.concatenate([first[None], later])
+    chicane_c = base + d[:, None] * sides
+    placed = (jnp.arange(k) < count) & (u < path.length - 12.0)
+    centers = centers.at[:k].set(jnp.where(placed[:, None], chicane_c, centers[:k]))
+    radii = radii.at[:k].set(jnp.where(placed, r, radii[:k]))
+    mask = mask.at[:k].set(placed | mask[:k])
     return centers, radii, mask
 
 

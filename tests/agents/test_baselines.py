@@ -479,6 +479,29 @@ def test_forest_and_slalom_geometry():
             assert np.min(np.linalg.norm(pts - ck, axis=1)) < rk - 1.0
 
 
+def test_chicane_and_open_clutter_geometry():
+    """chicane: two spheres, each covering the path (by >= 2 m on the waypoint polyline, >= 1 m on the QPMI path),
+    on opposite sides (their
+    offsets from the path more than 120 degrees apart: 180 +- 20 in the normal plane, which turns with the
+    path) with a passage between them beyond both safety radii;
+    open_clutter: 25-40 spheres whose surfaces all stay >= 1.4 m from the QPMI path, beyond the 1 m safety radius (no detour needed)."""
+    for spec in novel.family_specs("chicane", 3, 10):
+        wp, c, r = _world_arrays(spec)
+        pts = _path_points(wp)
+        assert len(c) == 2
+        dist = np.linalg.norm(pts[:, None] - c[None], axis=-1)
+        assert np.all(dist.min(axis=0) < r - 1.0)  # covered by >= 2 m on the polyline; the QPMI path bends off it
+        offsets = c - pts[dist.argmin(axis=0)]
+        cos = offsets[0] @ offsets[1] / np.linalg.norm(offsets[0]) / np.linalg.norm(offsets[1])
+        assert cos < -0.5, cos
+        assert np.linalg.norm(c[0] - c[1]) - r.sum() - 2.0 >= 1.5
+    for spec in novel.family_specs("open_clutter", 3, 10):
+        wp, c, r = _world_arrays(spec)
+        pts = _path_points(wp)
+        assert 25 <= len(c) <= 40 and np.all((1.0 <= r) & (r <= 3.0))
+        assert np.min(np.linalg.norm(pts[:, None] - c[None], axis=-1) - r[None]) >= 1.4
+
+
 def test_visible_planner_plans_around_only_what_the_scan_hits():
     """A sphere hidden behind a larger one is not in the visible planner's world: its action equals the full
     planner's on the world without it. The same sphere moved into view, on the side the plan takes, does

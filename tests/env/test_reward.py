@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from conftest import load_vectors
-from env_support import PARAMS, custom_params, key, reset, step
+from env_support import ENV, PARAMS, custom_params, key, reset, step
 
 from quadjax.env import reward as qreward
 from quadjax.sim import lidar as qlidar
@@ -223,3 +223,60 @@ def test_reward_overrides_reach_the_environment():
     assert bool(terminated)
     assert float(reward) == pytest.approx((0.25 + 0.75 * R_CA_CLEAR - 500.0) / 10.0, abs=1e-4)
 
+
+
+# --------------------------------------------------------------------------------------------------------
+# The needless-offset term (not in the thesis; off by default)
+# --------------------------------------------------------------------------------------------------------
+def np_clearance(u: float, centers, radii, safety: float, lookahead: float, samples: int = 6) -> float:
+    """Brute force on the 40 m straight path along x: min over x in u + [0, lookahead] (clipped to the path's end)
+    of |q - c| - r - safety."""
+    xs = np.minimum(np.linspace(u, u + lookahead, samples), 40.0)
+    q = np.stack([xs, np.zeros_like(xs), np.zeros_like(xs)], 1)
+    c, r = np.asarray(centers, float), np.asarray(radii, float)
+    return float((np.linalg.norm(q[:, None] - c[None], axis=-1) - r[None] - safety).min())
+
+
+def test_path_clearance_matches_a_brute_force_on_a_straight_path():
+    params = custom_params(STRAIGHT, [[20.0, 3.0, 0.0], [40.0, -1.0, 2.0]], [2.0, 4.0])
+    world = reset(key(10), params)[1].world
+    for u in (0.0, 5.0, 12.0, 30.0):
+        got = float(qreward.path_clearance(world.path, jnp.float32(u), world.centers, world.radii, world.mask,
+                                           1.0, 15.0))
+        assert got == pytest.approx(np_clearance(u, [[20.0, 3.0, 0.0], [40.0, -1.0, 2.0]], [2.0, 4.0], 1.0, 15.0),
+                                    abs=1e-3)
+
+
+@pytest.mark.parametrize("error, clearance, want", [
+    (0.5, 10.0, 0.0),  # within off_path_free_m: free
+    (4.0, 10.0, -0.2 * 3.0),  # clear path: charged linearly beyond 1 m
+    (4.0, 0.2, 0.0),  # a sphere within clear_margin_lo_m of the safety radius: free
+    (4.0, 1.25, -0.2 * 3.0 * 0.5),  # halfway between the margins
+])
+def test_needless_offset_penalty_hand_computed(error, clearance, want):
+    params = qreward.RewardParams(off_path_per_m=0.2)
+    got = float(qreward.needless_offset_penalty(jnp.float32(error), jnp.float32(clearance), params))
+    assert got == pytest.approx(want, abs=1e-6)
+
+
+def test_needless_offset_charges_distance_only_where_the_path_is_clear():
+    """4 m off a straight path at rest for one agent step: the agent-step reward drops by off_path_per_m * 3 m where
+    the path is clear and not at all where a sphere sits on the path ahead."""
+    step_charged = jax.jit(ENV.step)  # off_path_per_m is static: its own program
+    on = {"off_path_per_m": 0.2}
+    clear = custom_params(STRAIGHT, reward=on)
+    blocked = custom_params(STRAIGHT, [[10.0, 0.0, 0.0]], [3.0], reward=on)
+    want = np_step_reward(4.0, np.zeros((15, 15)), False)
+    for params, extra in ((clear, -0.2 * 3.0), (blocked, 0.0)):
+        _, state = reset(key(11), params)
+        state = _at(state, [0.0, 4.0, 0.0], 0.0)
+        _, _, reward, *_ = step_charged(key(12), state, ZERO, params)
+        r_ca = qreward.collision_avoidance(state.lidar, params.reward)
+        base = want + 0.5 * (float(r_ca) - np_r_ca(np.zeros((15, 15))))
+        assert float(reward) == pytest.approx(base + extra, abs=5e-3)
+
+
+def test_needless_offset_is_off_by_default_and_its_margins_are_checked():
+    assert qreward.RewardParams().off_path_per_m == 0.0
+    with pytest.raises(ValueError, match="clear_margin_hi_m"):
+        qreward.RewardParams.create(off_path_per_m=0.1, clear_margin_lo_m=2.0, clear_margin_hi_m=1.0)

@@ -523,7 +523,7 @@ def test_cup_counts_are_checked_against_the_capacity():
 def test_bad_cup_ranges_name_the_field(cup, message):
     with pytest.raises(ValueError, match=message):
         qscen.random_spec((), cup=cup)
-    with pytest.raises(ValueError, match="one of a wall, a cup or clutter"):
+    with pytest.raises(ValueError, match="one of a wall, a cup, clutter or a chicane"):
         qscen.random_spec((), cup=qscen.CupRange(), wall=(3, 4, 1.0, 2.0, 0.0))
 
 
@@ -564,5 +564,63 @@ def test_train_clutter_spheres_are_small_separated_and_around_a_stretch_of_the_p
 def test_bad_clutter_ranges_name_the_field(clutter, message):
     with pytest.raises(ValueError, match=message):
         qscen.random_spec((), clutter=clutter)
-    with pytest.raises(ValueError, match="one of a wall, a cup or clutter"):
+    with pytest.raises(ValueError, match="one of a wall, a cup, clutter or a chicane"):
         qscen.random_spec((), cup=qscen.CupRange(), clutter=qscen.CLUTTER)
+
+
+def test_train_clear_clutter_surrounds_the_path_without_blocking_it():
+    """train_clear_clutter against a dense polyline of every world's path: every sphere's surface is farther from
+    the path than the safety radius (no detour needed; path_clear_m is measured at the sphere's own path point, so
+    a bend may bring the path a little closer), the spheres lie within tube_m, and most slots are filled."""
+    clutter = qscen.CLEAR_CLUTTER
+    w = worlds(qscen.named_spec("train_clear_clutter"), seed=5)
+    m = active(w)
+    c, r = np.asarray(w.centers, np.float64), np.asarray(w.radii, np.float64)
+    pts = path_points(w, np.linspace(0.0, 1.0, 3001))
+    assert m[:, : clutter.count].sum(axis=1).mean() >= 0.8 * clutter.count
+    assert not m[:, qscen.CUP_SLOTS:].any()  # no random sphere on the path
+    for k in range(NUM_WORLDS):
+        idx = np.flatnonzero(m[k])
+        d = np.linalg.norm(c[k, idx][:, None] - pts[k][None], axis=-1).min(axis=1)
+        assert (d - r[k, idx]).min() >= 1.0, (k, (d - r[k, idx]).min())
+        assert d.max() <= clutter.tube_m + 0.05
+
+
+def test_train_chicane_spheres_block_the_path_from_alternating_sides_and_leave_a_passage():
+    """train_chicane against a NumPy check of every world: 2-3 chicane spheres, each covering the path (centre
+    closer to the path than its radius minus cover_m's low), consecutive ones on opposite sides of it (their
+    offsets from the path point away from each other: 180 +- 30 deg in the normal plane,
+    cosine <= -0.5 allowing for the path turning between them) and their surfaces apart by both safety radii
+    plus a passage (passage_m is met on
+    a straight path with exactly opposite sides; the jitter and the path's bends narrow it:
+    >= 0.5 m for 95 % of the pairs, a sharp bend of the random path can close one)."""
+    chicane = qscen.CHICANE
+    w = worlds(qscen.named_spec("train_chicane"), seed=7)
+    m = active(w)
+    c, r = np.asarray(w.centers, np.float64), np.asarray(w.radii, np.float64)
+    fractions = np.linspace(0.0, 1.0, 6001)
+    pts = path_points(w, fractions)
+    counts = m[:, : qscen.CUP_SLOTS].sum(axis=1)
+    gaps = []
+    assert counts.min() >= 1 and counts.max() <= chicane.count and (counts >= 2).mean() >= 0.9, counts
+    for k in range(NUM_WORLDS):
+        idx = np.flatnonzero(m[k, : qscen.CUP_SLOTS])
+        dist = np.linalg.norm(c[k, idx][:, None] - pts[k][None], axis=-1)
+        nearest = pts[k][dist.argmin(axis=1)]
+        assert np.all(dist.min(axis=1) <= r[k, idx] - chicane.cover_m[0] + 0.05), k
+        assert np.all(r[k, idx] >= chicane.radius_m[0] - 1e-5) and np.all(r[k, idx] <= chicane.radius_m[1] + 1e-5)
+        offsets = c[k, idx] - nearest
+        offsets /= np.linalg.norm(offsets, axis=1, keepdims=True)
+        for a, b in zip(range(len(idx) - 1), range(1, len(idx)), strict=True):
+            assert offsets[a] @ offsets[b] <= -0.5, (k, offsets[a] @ offsets[b])
+            gaps.append(np.linalg.norm(c[k, idx[a]] - c[k, idx[b]]) - r[k, idx[a]] - r[k, idx[b]] - 2.0)
+    assert np.mean(np.asarray(gaps) >= 0.5) >= 0.95, sorted(gaps)[:5]
+
+
+def test_bad_chicane_ranges_name_the_field():
+    with pytest.raises(ValueError, match="chicane count"):
+        qscen.random_spec((), chicane=qscen.ChicaneRange(count=1))
+    with pytest.raises(ValueError, match="chicane cover_m"):
+        qscen.random_spec((), chicane=qscen.ChicaneRange(count=2, radius_m=(3.0, 4.0), cover_m=(1.0, 3.5)))
+    with pytest.raises(ValueError, match="one of a wall, a cup, clutter or a chicane"):
+        qscen.random_spec((), chicane=qscen.CHICANE, clutter=qscen.CLUTTER)
