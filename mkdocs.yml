@@ -110,6 +110,7 @@ nav:
       - Robustness sweeps: how-to/robustness-sweeps.md
       - Export a policy: how-to/export.md
       - Scaling out: how-to/scaling-out.md
+  - Swarm: swarm.md
   - Results: results.md
   - Performance: performance.md
   - API reference:
@@ -118,6 +119,7 @@ nav:
       - quadjax.worlds: reference/worlds.md
       - quadjax.env: reference/env.md
       - quadjax.agents: reference/agents.md
+      - quadjax.swarm: reference/swarm.md
       - quadjax.evaluation: reference/evaluation.md
       - quadjax.training: reference/training.md
       - quadjax.export: reference/export.md

@@ -16,6 +16,7 @@ LAYERS = (
     ("quadjax.worlds", "quadjax.scenarios"),
     ("quadjax.env",),
     ("quadjax.agents",),
+    ("quadjax.swarm",),
     ("quadjax.evaluation",),
     ("quadjax.training",),
     ("quadjax.policies",),

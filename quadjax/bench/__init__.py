@@ -1,9 +1,11 @@
-"""Benchmarks: ``python -m quadjax.bench {sim,env,train,all} [--num-envs N] [--json]``.
+"""Benchmarks: ``python -m quadjax.bench {sim,env,train,all,swarm} [--num-envs N] [--json]``.
 
 Prints simulator, environment or full-training throughput (steps per second, compile seconds, device);
 ``sim`` and ``env`` take ``--controller KIND`` (`quadjax.sim.controller.CONTROLLERS`; default the thesis's).
 ``all`` runs the three with their defaults and prints simulator steps/s, agent steps/s and training steps/s in
-one object. The measurements live in `quadjax.bench.measure`.
+one object. ``swarm`` measures agent steps/s against the agents per world at a fixed number of agents per batch
+(``--agents-per-batch``) and the LiDAR's cost against the number of other vehicles (`quadjax.bench.swarm`). The
+measurements live in `quadjax.bench.measure`.
 
 Every result also carries the machine: ``cpu`` (model and widest vector ISA), ``cpus`` and the 1-minute load
 average before and after the measurement (``load_before`` / ``load_after``; None where the OS has none). On the
@@ -58,9 +60,14 @@ def main(argv: list[str] | None = None) -> int:
         ("env", "environment with random actions and auto-reset"),
         ("train", "full PPO iterations (rollout + update)"),
         ("all", "sim, env and train with their default sizes, one JSON object"),
+        ("swarm", "swarm: agent steps/s vs agents per world, LiDAR cost vs other vehicles"),
     ):
         s = sub.add_parser(name, help=help_)
-        if name != "all":
+        if name == "swarm":
+            s.add_argument("--agents-per-batch", type=int, default=256)
+            s.add_argument("--agent-steps", type=int, default=20, help="agent steps per timed call")
+            s.add_argument("--controller", default="dob", help="controller kind (EnvParams.controller)")
+        elif name != "all":
             s.add_argument("--num-envs", type=int, default=512 if name != "train" else 64)
         s.add_argument("--json", action="store_true", help="print one JSON object")
         if name in ("sim", "env"):
@@ -79,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
             s.add_argument("--num-seeds", type=int, default=1, help="seeds vmapped in one program")
             s.add_argument("--devices", type=int, default=None, help="devices the env batch is sharded over (all)")
     args = p.parse_args(argv)
+    if getattr(args, "agents_per_batch", 1) < 1 or getattr(args, "agent_steps", 1) < 1:
+        p.error("--agents-per-batch and --agent-steps: must be >= 1")
     if getattr(args, "num_envs", 1) < 1:
         p.error(f"--num-envs {args.num_envs}: must be >= 1")
     if getattr(args, "num_seeds", 1) < 1:
@@ -100,6 +109,10 @@ def main(argv: list[str] | None = None) -> int:
     elif args.what == "env":
         res = benchmark.bench_env(args.num_envs, args.scenario, args.agent_steps, batched_reset=not args.per_env_reset,
                                   controller=args.controller)
+    elif args.what == "swarm":
+        from quadjax.bench.swarm import bench_swarm
+
+        res = bench_swarm(args.agents_per_batch, args.agent_steps, controller=args.controller)
     elif args.what == "train":
         res = benchmark.bench_train(args.num_envs, args.config, args.updates, args.num_steps, args.scenario,
                                     num_seeds=args.num_seeds, devices=args.devices, repeats=args.repeats)
@@ -108,6 +121,17 @@ def main(argv: list[str] | None = None) -> int:
     res.update(cpu=cpu_description(), cpus=os.cpu_count(), load_before=load_before, load_after=load_average())
     if args.json:
         print(json.dumps(res))
+    elif args.what == "swarm":
+        print("agents per world | worlds | agent steps/s | compile s")
+        for r in res.pop("agents"):
+            print(f"{r['num_agents']:>16} | {r['worlds']:>6} | {r['agent_steps_per_s']:>13,.0f} | {r['compile_s']:.1f}")
+        print(f"single-agent env ({res['single_agent']['envs']} envs): "
+              f"{res.pop('single_agent')['agent_steps_per_s']:,.0f} agent steps/s")
+        print("other vehicles | sphere slots | scans/s")
+        for r in res.pop("lidar"):
+            print(f"{r['other_vehicles']:>14} | {r['sphere_slots']:>12} | {r['scans_per_s']:,.0f}")
+        for k, v in res.items():
+            print(f"{k:>20}: {v}")
     else:
         for k, v in res.items():
             print(f"{k:>20}: {v:,.1f}" if isinstance(v, float) else f"{k:>20}: {v}")

@@ -5,6 +5,7 @@
     python evaluate.py --suite all --policy runs/X --episodes 100 --json results.json --plots figs/
     python evaluate.py --suite robustness --json r.json --plots figs/   # success vs perturbation level
     python evaluate.py --suite robustness --policy controller --controller dob --only beginner/wind=8
+    python evaluate.py --suite swarm --episodes 50 --json swarm.json --plots figs/   # every agent of a swarm
 
 Every row's episodes run batched (vmap) in one compiled program, split over the local devices (``--devices``)
 and, under ``jax.distributed`` (``--coordinator``), over every process's devices, as train.py splits its
@@ -22,6 +23,7 @@ from pathlib import Path
 import jax
 
 from quadjax.evaluation import robustness
+from quadjax.evaluation import swarm as swarm_eval
 from quadjax.evaluation.episodes import make_episode_runner, summarize, zero_policy
 from quadjax.policies import THESIS_RESULTS, load_policy_fn
 from quadjax.worlds import families as novel
@@ -39,6 +41,9 @@ SUITES["custom"] = ()  # only the worlds given with --scenario-file
 # success against the level of each perturbation (quadjax.evaluation.robustness), on the intermediate and expert worlds
 ROBUSTNESS_ROWS = {name: (kind, level, world) for name, kind, level, world in robustness.rows()}
 SUITES["robustness"] = tuple(ROBUSTNESS_ROWS)
+# many quadcopters in one world, each flying the policy on its own LiDAR (quadjax.evaluation.swarm); the controller
+# alone and the reactive baseline are evaluated beside the policy
+SUITES["swarm"] = tuple(swarm_eval.ROWS)
 CONTROLLER_ROW_NAMES = {"beginner": "beginner-on-path", "beginner_off_path": "beginner-off-path"}
 
 
@@ -177,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
         env_options = {**env_options, "action": args.action}
     if args.controller is not None:  # the flag wins over the policy's own controller kind
         env_options = {**env_options, "controller": args.controller}
+    if args.suite == "swarm":
+        return _swarm_suite(args, policy_name, policy, env_options, progress, writer)
     controller_kind = env_options.get("controller", "thesis")
     worlds: list[tuple[str, object]] = [(name, name) for name in SUITES[args.suite]]
     for f in args.scenario_file:  # validated before anything compiles
@@ -243,6 +250,46 @@ def main(argv: list[str] | None = None) -> int:
         name, env = last  # not worlds[-1]: with --only, or a generated family as the last row, that is another world
         gif = flight_animation(env, policy, Path(args.plots), seed=args.seed, name=name)
         print(f"figures in {args.plots} (flight animation: {gif.name})")
+    return 0
+
+
+def _swarm_suite(args: argparse.Namespace, policy_name: str, policy, env_options: dict, progress, writer: bool) -> int:
+    """``--suite swarm``: the policy, the controller alone and the reactive baseline on every row (or ``--only``);
+    the controller kind is ``--controller``, else the policy's own, else the swarm's default ("dob")."""
+    from quadjax.agents.reactive import reactive_policy
+
+    swarm = swarm_eval
+    if getattr(policy, "privileged", False):
+        print(f"error: --policy {args.policy}: a privileged policy reads the world; the swarm's agents see only "
+              "their LiDAR", file=sys.stderr)
+        return 2
+    if args.devices not in (None, 1) or jax.process_count() > 1:
+        print("note: --suite swarm runs on one device", file=sys.stderr)
+    kind = args.controller or env_options.get("controller", "dob")
+    policies = [("controller (zero action)", zero_policy, {"controller": kind}),
+                ("reactive (LiDAR potential field)", reactive_policy, {"controller": kind})]
+    if args.policy not in ("zero", "controller", "reactive"):
+        policies.append((policy_name, policy, {**env_options, "controller": kind}))
+    rows = [r for r in SUITES["swarm"] if not args.only or r in args.only]
+    t0 = time.time()
+    results = swarm.run_suite(policies, rows, args.episodes, args.seed, progress)
+    if not writer:
+        return 0
+    print(f"\nswarm suite   controller: {kind}   episodes per row: {args.episodes}   seed: {args.seed}\n")
+    print(swarm.markdown_table(results))
+    print(f"\nwall time {time.time() - t0:.1f} s on {jax.devices()[0].platform}")
+    if args.json_file:
+        out = {"policy": policy_name, "controller": kind, "suite": "swarm", "seed": args.seed,
+               "episodes": args.episodes, "rows": results}
+        Path(args.json_file).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json_file).write_text(json.dumps(out, indent=2))
+    if args.plots:
+        order = list(SUITES["swarm"])
+        for row in rows:
+            if row in ("swap-8", "crossing-8") or args.only:
+                figure = swarm.trace_figure(policies, row, Path(args.plots) / f"swarm_{row}.png",
+                                            args.seed + order.index(row))
+                print(f"figure: {figure}")
     return 0
 
 
