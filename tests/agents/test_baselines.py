@@ -484,7 +484,8 @@ def test_chicane_and_open_clutter_geometry():
     on opposite sides (their
     offsets from the path more than 120 degrees apart: 180 +- 20 in the normal plane, which turns with the
     path) with a passage between them beyond both safety radii;
-    open_clutter: 25-40 spheres whose surfaces all stay >= 1.4 m from the QPMI path, beyond the 1 m safety radius (no detour needed)."""
+    open_clutter: 25-40 spheres whose surfaces all stay >= 1.4 m from the QPMI path, beyond the 1 m safety radius
+    (no detour needed)."""
     for spec in novel.family_specs("chicane", 3, 10):
         wp, c, r = _world_arrays(spec)
         pts = _path_points(wp)
