@@ -11,13 +11,15 @@
 
 `quadjax.swarm.core` holds the env (`SwarmEnv`, `SwarmParams`, `SwarmState`), `quadjax.swarm.scenarios` the
 scenarios' geometry, `quadjax.swarm.construct` builds them from a name and options, `quadjax.swarm.dict_api` and
-`quadjax.swarm.pettingzoo` are the two interfaces on top.
+`quadjax.swarm.pettingzoo` are the two interfaces on top, and `quadjax.swarm.batched` presents many worlds' agents as
+one batch of single-agent environments (for training one shared policy with `quadjax.training.ppo`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from quadjax.swarm.batched import BatchedSwarm, make_batched
 from quadjax.swarm.construct import SWARM_OPTIONS, make, make_params
 from quadjax.swarm.core import AGENT_INFO_KEYS, SwarmEnv, SwarmParams, SwarmState
 from quadjax.swarm.dict_api import SwarmMultiAgentEnv, multi_agent_env
@@ -32,5 +34,5 @@ def parallel_env(scenario: str = "swap", num_agents: int = 8, **options: Any):
     return SwarmParallelEnv(make(scenario, num_agents, **options))
 
 
-__all__ = ["AGENT_INFO_KEYS", "SCENARIOS", "SWARM_OPTIONS", "SwarmEnv", "SwarmMultiAgentEnv", "SwarmParams",
-           "SwarmState", "make", "make_params", "multi_agent_env", "parallel_env"]
+__all__ = ["AGENT_INFO_KEYS", "SCENARIOS", "SWARM_OPTIONS", "BatchedSwarm", "SwarmEnv", "SwarmMultiAgentEnv",
+           "SwarmParams", "SwarmState", "make", "make_batched", "make_params", "multi_agent_env", "parallel_env"]

@@ -22,14 +22,18 @@ import numpy as np
 import yaml
 from flax import serialization
 
+from quadjax.agents.networks import example_obs
+from quadjax.errors import ConfigError
 from quadjax.training.config import TrainConfig, from_dict, to_dict
 from quadjax.training.normalization import ObsNorm
-from quadjax.training.ppo import RunnerState, make_policy_apply
+from quadjax.training.ppo import RunnerState, make_network, make_policy_apply
 
 FORMAT = "quadjax-ppo"
 VERSION = 1
 CHECKPOINT_FILE = "checkpoint.msgpack"
 POLICY_FILE = "policy.msgpack"
+#: Where the package's shipped policies are (one directory each; `TrainConfig.init_policy` may name one).
+PACKAGED_POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
 
 
 class CheckpointError(ValueError):
@@ -183,3 +187,56 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         count=jnp.asarray(o["count"]),
     )
     return LoadedPolicy(config_of(payload), params, obs_norm)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# starting a run from a trained policy (TrainConfig.init_policy)
+# ---------------------------------------------------------------------------------------------------------
+def resolve_policy_path(spec: str) -> Path:
+    """``spec`` as a path: an existing file or directory, else a policy shipped in the package (its directory
+    in `PACKAGED_POLICY_DIR`, e.g. ``"default"``); `ConfigError` naming ``init_policy`` otherwise."""
+    path = Path(spec)
+    if path.exists():
+        return path
+    shipped = PACKAGED_POLICY_DIR / spec
+    if spec and "/" not in spec and (shipped / POLICY_FILE).exists():
+        return shipped
+    names = sorted(d.name for d in PACKAGED_POLICY_DIR.iterdir() if (d / POLICY_FILE).exists())
+    raise ConfigError(f"init_policy = {spec!r}: no such policy file, checkpoint or run directory, nor a shipped "
+                      f"policy ({', '.join(names)})")
+
+
+def init_policy_of(config: TrainConfig, observation_space: dict[str, Any]) -> tuple[Any, ObsNorm] | None:
+    """``(params, obs_norm)`` of ``config.init_policy`` for `quadjax.training.ppo.make_trainer`'s ``init_policy``
+    on an env of ``observation_space`` (None when ``init_policy`` is empty). `ConfigError` in one line naming
+    ``init_policy`` when the policy cannot be read, flies another action kind, or its network is not this config's
+    (another architecture, or arrays of other shapes)."""
+    if not config.init_policy:
+        return None
+    path = resolve_policy_path(config.init_policy)
+    where = f"init_policy = {config.init_policy!r}"
+    try:
+        loaded = load_policy(path)
+    except CheckpointError as err:
+        raise ConfigError(f"{where}: {err}") from None
+    ours, theirs = config.env_overrides.get("action", "offset"), loaded.config.env_overrides.get("action", "offset")
+    if ours != theirs:
+        raise ConfigError(f"{where}: the policy flies action {theirs!r}, env_overrides.action is {ours!r}")
+    mine, its = make_network(config), make_network(loaded.config)
+    differ = [f for f in ("encoder", "encoder_options", "conv_features", "kernel_size", "stride", "wrap_elevation",
+                          "encoder_features", "share_encoder", "actor_hidden", "critic_hidden", "activation",
+                          "critic_spheres") if getattr(mine, f) != getattr(its, f)]
+    if differ:
+        f = differ[0]
+        raise ConfigError(f"{where}: its network differs in {f} ({getattr(its, f)!r} there, {getattr(mine, f)!r} "
+                          "here); set the network fields to the policy's")
+    want = jax.eval_shape(lambda: mine.init(jax.random.PRNGKey(0), example_obs((1,), observation_space)))
+    want_leaves, want_tree = jax.tree_util.tree_flatten_with_path(want)
+    got_leaves, got_tree = jax.tree.flatten(loaded.params)
+    if want_tree != got_tree:
+        raise ConfigError(f"{where}: its parameters are not laid out as this config's network")
+    for (at, w), g in zip(want_leaves, got_leaves, strict=True):
+        if tuple(np.shape(g)) != tuple(w.shape):
+            raise ConfigError(f"{where}: {jax.tree_util.keystr(at)} has shape {tuple(np.shape(g))}, this config's "
+                              f"network {tuple(w.shape)} (another observation or action?)")
+    return loaded.params, loaded.obs_norm

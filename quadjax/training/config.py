@@ -71,7 +71,11 @@ class TrainConfig:
     # environment options (`quadjax.env.options.EnvConfig`, typed; YAML: a mapping of EnvParams fields, e.g.
     # {action: spherical, reward: {progress_per_m: 50}}); a mapping given here is checked and converted
     env_overrides: EnvConfig = dataclasses.field(default_factory=lambda: _env_config({}))
-    num_envs: int = 8  # N_A, parallel actors
+    num_envs: int = 8  # N_A, parallel actors (with `swarm`: agents, num_envs / swarm.num_agents worlds of them)
+    # A swarm (quadjax.swarm, docs/swarm.md): {num_agents: N, <quadjax.swarm.make options>}; then `scenario` names
+    # swarm scenarios (swap, crossing, swap-spheres, or a mixture: whole worlds per scenario) and one shared policy
+    # is trained on every agent's experience (quadjax.swarm.batched). Empty: the single-agent env.
+    swarm: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     # --- PPO (Table 3.3, ERRATA) -------------------------------------------------------------------------
     num_steps: int = 1024  # T, rollout steps per env per update
@@ -124,6 +128,10 @@ class TrainConfig:
     critic_hidden: tuple[int, ...] = (128, 64, 32)
     activation: str = "tanh"
     log_std_init: float = 0.0
+    # start from a trained policy's weights and observation statistics: a policy file, checkpoint, run directory
+    # or a policy shipped in the package (its directory name in quadjax/policies, e.g. "default"); its network
+    # must be this config's. Empty: a fresh network.
+    init_policy: str = ""
 
     # --- train.py ----------------------------------------------------------------------------------------
     updates_per_chunk: int = 1  # updates per compiled call between progress/log/checkpoint points
@@ -170,6 +178,7 @@ class TrainConfig:
         self._check_ppo(problems)
         self._check_network(problems)
         self._check_scenario(problems)
+        self._check_swarm(problems)
         problems.finite(*FINITE_FIELDS)
         problems.raise_any("invalid training config")
         return self
@@ -266,6 +275,35 @@ class TrainConfig:
                    and all(w > 0 for w in self.scenario.values()),
                    "scenario", "a mixture must map scenario names to positive weights")
 
+    def _check_swarm(self, p: fields.Problems) -> None:
+        """The swarm section: its names, num_agents, worlds of whole agents, swarm scenarios, no teacher."""
+        if not self.swarm:
+            return
+        from quadjax.swarm import SCENARIOS, SWARM_OPTIONS
+        from quadjax.swarm.core import MAX_AGENTS
+
+        p.names("swarm", self.swarm, ("num_agents", *SWARM_OPTIONS), "option", sort=False)
+        n = self.swarm.get("num_agents")
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_AGENTS:
+            p.need(False, "swarm", f"num_agents must be an integer in [1, {MAX_AGENTS}] (got {n!r})")
+            return
+        names = [self.scenario] if isinstance(self.scenario, str) else list(self.scenario)
+        bad = [s for s in names if s not in SCENARIOS]
+        p.need(not bad, "scenario", f"{bad[0] if bad else ''!r} is not a swarm scenario (with swarm: one of "
+               f"{', '.join(SCENARIOS)}, or a mixture of them)")
+        p.need(self.num_envs % n == 0, "num_envs",
+               f"must be a multiple of swarm.num_agents = {n} (num_envs counts agents)")
+        p.need(self.num_envs // n >= len(names), "num_envs",
+               f"gives {self.num_envs // n} worlds of {n} agents; needs >= {len(names)} "
+               "(a world per scenario of the mixture)")
+        p.need(self.bc_coef == 0.0 and self.bc_coef_final == 0.0, "bc_coef",
+               "must be 0 (with bc_coef_final) with swarm: the swarm trains without a teacher")
+
+    @property
+    def num_worlds(self) -> int:
+        """With `swarm`: worlds of swarm.num_agents agents (num_envs / num_agents); without, num_envs."""
+        return self.num_envs // self.swarm["num_agents"] if self.swarm else self.num_envs
+
     def __hash__(self) -> int:  # dicts are not hashable; hash their YAML form
         return hash(yaml.safe_dump(to_dict(self), sort_keys=True))
 
@@ -275,7 +313,7 @@ FIELDS: dict[str, dataclasses.Field] = {f.name: f for f in dataclasses.fields(Tr
 FINITE_FIELDS = ("learning_rate", "adam_eps", "gamma", "gae_lambda", "clip_eps", "value_clip_eps", "vf_coef",
                  "ent_coef", "max_grad_norm", "reward_scale", "obs_clip", "log_std_init", "bc_coef", "bc_coef_final",
                  "bc_anneal_fraction", "bc_label_floor")
-_DEFAULTS = fields.defaults(TrainConfig)  # the kinds values are coerced to (not env_overrides, encoder_options)
+_DEFAULTS = fields.defaults(TrainConfig)  # the kinds values are coerced to (not env_overrides, encoder_options, swarm)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -298,11 +336,11 @@ def _coerce(name: str, value: Any) -> Any:
                 return _env_config(value)
             except (TypeError, ValueError) as err:  # names the option (and the nested field) and what it expects
                 raise ConfigError(f"env_overrides: {err}") from None
-        if name == "encoder_options":
+        if name in ("encoder_options", "swarm"):
             if value is None:
                 return {}
             if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
-                raise ValueError(f"encoder_options = {value!r}: expected a mapping of field names to values")
+                raise ValueError(f"{name} = {value!r}: expected a mapping of names to values")
             return dict(value)
         return fields.coerce(name, value, _DEFAULTS[name], text=True)
     except ConfigError:

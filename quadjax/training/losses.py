@@ -6,6 +6,7 @@ advantage estimation (Schulman et al. 2016), the PPO clipped surrogate with valu
 from __future__ import annotations
 
 import math
+from functools import partial
 from typing import NamedTuple
 
 import jax
@@ -48,6 +49,16 @@ def compute_gae(
     return advantages, advantages + values
 
 
+def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
+    """Mean of ``x`` over the samples where ``mask`` (same shape, 0/1) is 1; 0 when there is none."""
+    return jnp.sum(jnp.where(mask > 0, x, 0.0)) / jnp.maximum(jnp.sum(mask), 1.0)
+
+
+def masked_var(x: jax.Array, mask: jax.Array) -> jax.Array:
+    """Population variance of ``x`` over the samples where ``mask`` is 1."""
+    return masked_mean(jnp.square(x - masked_mean(x, mask)), mask)
+
+
 class LossTerms(NamedTuple):
     total: jax.Array
     policy: jax.Array
@@ -72,6 +83,7 @@ def ppo_loss_terms(
     clip_value_loss: bool = False,
     value_clip_eps: float = 0.2,
     normalize_advantages: bool = True,
+    mask: jax.Array | None = None,
 ) -> LossTerms:
     """The PPO objective of a minibatch, as Stable-Baselines3 computes it.
 
@@ -79,27 +91,33 @@ def ppo_loss_terms(
     value   = mean((V - R)^2), or mean(max((V - R)^2, (V_old + clip(V - V_old, +-eps_v) - R)^2)) if clipped
     total   = policy + vf_coef value - ent_coef mean(entropy)
     A is normalised to zero mean and unit (sample, ddof=0) standard deviation first if asked.
+    ``mask`` (0/1 per sample; static None: every sample) restricts every mean, and the normalisation's mean and
+    standard deviation, to the samples where it is 1: the others contribute nothing, not even to the gradient.
     """
+    mean = jnp.mean if mask is None else partial(masked_mean, mask=mask)
     if normalize_advantages:
-        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        if mask is None:
+            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        else:
+            advantages = (advantages - mean(advantages)) / (jnp.sqrt(masked_var(advantages, mask)) + 1e-8)
     log_ratio = log_prob - old_log_prob
     ratio = jnp.exp(log_ratio)
     surrogate = jnp.minimum(ratio * advantages, jnp.clip(ratio, 1.0 - clip_eps, 1.0 + clip_eps) * advantages)
-    policy_loss = -jnp.mean(surrogate)
+    policy_loss = -mean(surrogate)
     value_error = jnp.square(value - returns)
     if clip_value_loss:
         clipped = old_value + jnp.clip(value - old_value, -value_clip_eps, value_clip_eps)
         value_error = jnp.maximum(value_error, jnp.square(clipped - returns))
-    value_loss = jnp.mean(value_error)
-    mean_entropy = jnp.mean(entropy)
+    value_loss = mean(value_error)
+    mean_entropy = mean(entropy)
     total = policy_loss + vf_coef * value_loss - ent_coef * mean_entropy
     return LossTerms(
         total=total,
         policy=policy_loss,
         value=value_loss,
         entropy=mean_entropy,
-        approx_kl=jnp.mean((ratio - 1.0) - log_ratio),  # the low-variance estimator k3
-        clip_fraction=jnp.mean((jnp.abs(ratio - 1.0) > clip_eps).astype(jnp.float32)),
+        approx_kl=mean((ratio - 1.0) - log_ratio),  # the low-variance estimator k3
+        clip_fraction=mean((jnp.abs(ratio - 1.0) > clip_eps).astype(jnp.float32)),
     )
 
 

@@ -32,14 +32,24 @@ def obs_norm_init(shapes: dict[str, tuple[int, ...]] | None = None) -> ObsNorm:
     )
 
 
-def obs_norm_update(norm: ObsNorm, batch: Obs) -> ObsNorm:
-    """Merge a batch (leading axis = samples) into the running statistics (Chan et al. parallel update)."""
-    n = jnp.asarray(jax.tree.leaves(batch)[0].shape[0], jnp.float32)
+def obs_norm_update(norm: ObsNorm, batch: Obs, include: jax.Array | None = None) -> ObsNorm:
+    """Merge a batch (leading axis = samples) into the running statistics (Chan et al. parallel update).
+
+    ``include`` (bool per sample; static None: all) merges only those samples (none: the statistics stay)."""
+    if include is None:
+        n = jnp.asarray(jax.tree.leaves(batch)[0].shape[0], jnp.float32)
+    else:
+        n = jnp.sum(include.astype(jnp.float32))
     total = norm.count + n
     mean, var = {}, {}
     for k, x in batch.items():
-        b_mean = jnp.mean(x, axis=0)
-        b_var = jnp.var(x, axis=0)
+        if include is None:
+            b_mean = jnp.mean(x, axis=0)
+            b_var = jnp.var(x, axis=0)
+        else:
+            w = include.reshape((-1,) + (1,) * (x.ndim - 1))
+            b_mean = jnp.sum(jnp.where(w, x, 0.0), axis=0) / jnp.maximum(n, 1.0)
+            b_var = jnp.sum(jnp.where(w, jnp.square(x - b_mean), 0.0), axis=0) / jnp.maximum(n, 1.0)
         delta = b_mean - norm.mean[k]
         mean[k] = norm.mean[k] + delta * (n / total)
         m2 = norm.var[k] * norm.count + b_var * n + jnp.square(delta) * (norm.count * n / total)

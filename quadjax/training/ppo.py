@@ -49,6 +49,8 @@ from quadjax.training.losses import (
     compute_gae,
     distillation_sums,
     distillation_weight,
+    masked_mean,
+    masked_var,
     ppo_loss_terms,
     teaching_updates,
 )
@@ -63,7 +65,7 @@ Metrics = dict[str, jax.Array]
 # state needs).
 TEACHER_CHUNK = 16
 #: Per-episode quantities reported as means over the episodes that ended during an update (NaN if none).
-EPISODE_RATE_KEYS = ("success", "collision", "timeout", "diverged", "below_min_reward")
+EPISODE_RATE_KEYS = ("success", "collision", "agent_collision", "timeout", "diverged", "below_min_reward")
 EPISODE_MEAN_KEYS = ("episode_return", "episode_length", "ape_m", "progression")
 
 
@@ -135,6 +137,7 @@ class Transition(NamedTuple):
     terminated: jax.Array
     done: jax.Array
     final_value: jax.Array  # V(final observation); used only where done
+    mask: jax.Array | None = None  # 1 where the step is a transition (`make_trainer`: env.sample_mask); None: all
 
 
 class Batch(NamedTuple):
@@ -146,6 +149,7 @@ class Batch(NamedTuple):
     target: jax.Array
     label: jax.Array | None  # teacher action (distillation); None without a teacher
     label_mask: jax.Array | None  # 1 where the sample carries a teacher label; None without a teacher
+    mask: jax.Array | None = None  # 1 where the sample is a transition; None: every sample is
 
 
 @struct.dataclass
@@ -203,7 +207,11 @@ class Trainer(NamedTuple):
     # `quadjax.training.task.make_task_trainer` sets it to the config, which determines env and teacher there.
 
 
-#: What `make_trainer` reads of an environment (the `quadjax.env` contract, gymnax-style).
+#: What `make_trainer` reads of an environment (the `quadjax.env` contract, gymnax-style). Optional beyond these:
+#: ``batch_reset(keys, params)`` / ``batch_step(keys, states, actions, params)`` (the batch at once; default: `vmap`
+#: of reset / step) and ``sample_mask(states) -> (num_envs,) bool``, which envs' next step is a transition (an env
+#: that has it, e.g. `quadjax.swarm.batched.BatchedSwarm`, trains with the other steps left out of the loss and
+#: the statistics; without it every step is one).
 ENV_CONTRACT = ("default_params", "reset", "step", "observation_space", "action_space")
 
 
@@ -214,7 +222,8 @@ def distils(config: TrainConfig) -> bool:
 
 
 def make_trainer(
-    config: TrainConfig, env: Any, env_params: Any = None, teacher: Callable[..., jax.Array] | None = None
+    config: TrainConfig, env: Any, env_params: Any = None, teacher: Callable[..., jax.Array] | None = None,
+    init_policy: tuple[Any, ObsNorm] | None = None,
 ) -> Trainer:
     """Build (but do not compile) the training program of ``config`` on ``env``.
 
@@ -226,6 +235,17 @@ def make_trainer(
     loss; without distillation it is not used. Raises `ConfigError` on an invalid config, and on a distilling
     config without a teacher, before anything is traced. `quadjax.training.task.make_task_trainer` passes the
     quadcopter env and the planner teacher of a config.
+
+    ``init_policy`` ``(params, obs_norm)`` (a trained policy's, of this config's network: the caller checks,
+    `quadjax.training.checkpoint.init_policy_of`) starts the run from those weights and observation statistics
+    instead of a fresh network (the optimiser starts afresh).
+
+    An env with ``sample_mask`` (`ENV_CONTRACT`) is trained masked: a step from a state where it is False is
+    no transition (e.g. an agent of a swarm that has ended while its world still flies). Such steps carry no
+    weight in the loss (surrogate, value, entropy, the advantage normalisation's mean and std), in the
+    observation statistics or in the reward / value metrics; the env must set ``terminated`` or ``truncated``
+    on an env's last transition before them, so that GAE stops there. Without ``sample_mask`` none of this is
+    traced: the program is exactly the unmasked one.
     """
     config.validate()
     missing = [name for name in ENV_CONTRACT if not hasattr(env, name)]
@@ -244,6 +264,7 @@ def make_trainer(
     taught_updates = teaching_updates(config)  # None: every update is taught
     labels_per_step = config.bc_envs_per_step
     buffer_run = distill_run and config.bc_buffer > 0
+    sample_mask = getattr(env, "sample_mask", None)  # static: None compiles the unmasked program
 
     if config.lr_schedule == "linear":
         schedule = optax.linear_schedule(
@@ -274,10 +295,16 @@ def make_trainer(
     def init(key: jax.Array, env_params: Any = None) -> RunnerState:
         env_params = default_env_params if env_params is None else env_params
         key, k_net, k_env = jax.random.split(key, 3)
-        params = network.init(k_net, example_obs((1,), obs_space))
+        if init_policy is None:
+            params = network.init(k_net, example_obs((1,), obs_space))
+        else:  # a trained policy's weights and observation statistics (the key split stays the same)
+            params = jax.tree.map(jnp.asarray, init_policy[0])
         train_state = TrainState.create(apply_fn=network.apply, params=params, tx=tx)
         obs, env_state = batch_reset(jax.random.split(k_env, num_envs), env_params)
-        obs_norm = obs_norm_update(obs_norm_init({k: v.shape[1:] for k, v in obs.items()}), obs)
+        if init_policy is None:
+            obs_norm = obs_norm_update(obs_norm_init({k: v.shape[1:] for k, v in obs.items()}), obs)
+        else:
+            obs_norm = jax.tree.map(jnp.asarray, init_policy[1])
         buffer = None
         if buffer_run:
             size = config.bc_buffer
@@ -340,6 +367,7 @@ def make_trainer(
                 picked = (pick, jax.tree.map(lambda x: x[pick], env_state),
                           jax.tree.map(lambda x: x[pick], obs) if use_buffer else None)  # raw obs, for the buffer
             k_action, k_env = jax.random.split(step_key)
+            mask = None if sample_mask is None else sample_mask(env_state).astype(jnp.float32)
             policy_obs = norm(obs_norm, obs)
             mean, log_std, value = network.apply(train_state.params, policy_obs)
             pi = distribution(mean, log_std)
@@ -349,7 +377,8 @@ def make_trainer(
                 jax.random.split(k_env, num_envs), env_state, jnp.clip(action, -1.0, 1.0), env_params
             )
             done = terminated | truncated
-            obs_norm = obs_norm_update(obs_norm, obs)
+            # the statistics take the observations that will be acted on (all of them without a mask)
+            obs_norm = obs_norm_update(obs_norm, obs, None if sample_mask is None else sample_mask(env_state))
             final_value = any_cond(  # V(final obs) bootstraps truncations; episodes end rarely (`quadjax.runtime.cond`)
                 jnp.any(done),
                 lambda o, p, n, v: network.apply(p, norm(n, o))[2],
@@ -357,7 +386,7 @@ def make_trainer(
                 info["final_obs"], train_state.params, obs_norm, value,
             )
             transition = Transition(
-                policy_obs, action, log_prob, value, reward * config.reward_scale, terminated, done, final_value
+                policy_obs, action, log_prob, value, reward * config.reward_scale, terminated, done, final_value, mask
             )
             stats = episode_sums(info, done, reward)
             return (env_state, obs, obs_norm), (transition, stats, picked if distill else None)
@@ -389,7 +418,7 @@ def make_trainer(
                 pi.log_prob(mb.action), mb.log_prob, mb.advantage, value, mb.value, mb.target, pi.entropy(),
                 clip_eps=config.clip_eps, vf_coef=config.vf_coef, ent_coef=config.ent_coef,
                 clip_value_loss=config.clip_value_loss, value_clip_eps=config.value_clip_eps,
-                normalize_advantages=config.normalize_advantages,
+                normalize_advantages=config.normalize_advantages, mask=mb.mask,
             )
             if not distill:
                 return terms.total, (terms, None)
@@ -419,7 +448,8 @@ def make_trainer(
             grad_norm = optax.tree.norm(grads)
             return train_state.apply_gradients(grads=grads), (terms, grad_norm, bc)
 
-        flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets, labels, label_mask)
+        flat = Batch(traj.obs, traj.action, traj.log_prob, traj.value, advantages, targets, labels, label_mask,
+                     traj.mask)
         flat = jax.tree.map(lambda x: x.reshape((batch_size, *x.shape[2:])), flat)
 
         def epoch(train_state: TrainState, epoch_key):
@@ -446,11 +476,16 @@ def make_trainer(
             metrics.update(loss_bc=jnp.mean(bc_loss), bc_weight=bc_weight)
         elif distill_run:  # untaught: the weight is 0 and the distillation loss is not computed
             metrics.update(loss_bc=jnp.float32(jnp.nan), bc_weight=jnp.float32(0.0))
-        residual_var = jnp.var(targets - traj.value)
+        if sample_mask is None:
+            mean, var = jnp.mean, jnp.var
+        else:  # over the transitions only
+            mean, var = partial(masked_mean, mask=traj.mask), partial(masked_var, mask=traj.mask)
+            metrics.update(sample_fraction=jnp.mean(traj.mask))
+        residual_var = var(targets - traj.value)
         metrics.update(
-            reward_mean=jnp.mean(traj.reward),
-            value_mean=jnp.mean(traj.value),
-            explained_variance=1.0 - residual_var / jnp.maximum(jnp.var(targets), 1e-8),
+            reward_mean=mean(traj.reward),
+            value_mean=mean(traj.value),
+            explained_variance=1.0 - residual_var / jnp.maximum(var(targets), 1e-8),
             grad_norm=jnp.mean(grad_norm),
             learning_rate=jnp.asarray(learning_rate, jnp.float32),
             action_std=jnp.mean(jnp.exp(train_state.params["params"]["log_std"])),

@@ -222,6 +222,8 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False, *, num_seeds
         raise ConfigError(f"--resume {run_dir}: --num-seeds {num_seeds} does not match the run")
     try:  # builds the environment, which validates scenario and env_overrides, before any compilation
         trainer = task.make_task_trainer(config)
+    except ConfigError:  # names its field (init_policy, ...) itself
+        raise
     except ValueError as err:
         raise ConfigError(f"environment (scenario / env_overrides): {err}") from None
     mesh = scaling.make_mesh(devices)
