@@ -1,21 +1,29 @@
 # What `python train.py` runs with no arguments: the recipe of the policy shipped in quadjax/policies/default
-# (training seed 1; RESULTS.md "The shipped default policy").
+# (training seed 2; RESULTS.md "The shipped default policy").
 #
-# The spherical waypoint action (thesis section 5.2: a 3-D waypoint around the quadcopter) with a progress
-# reward, trained by PPO plus distillation from the privileged planner (bc_teacher: full, its plan labelled
-# through the action's `toward`) on states the policy itself visits (DAgger labelling inside the compiled PPO
-# program, with an aggregated label buffer). The distillation weight is annealed from 2 to 0 over the first half
-# of the run; PPO alone finishes it. Training mixture: the thesis's random worlds plus wall, cup and small-sphere
-# clutter worlds. The actor sees only the LiDAR image and the navigation vector.
+# configs/spherical_dagger.yaml (the spherical waypoint action, PPO plus distillation from the privileged planner
+# annealed from 2 to 0 over the first half of the run; quadjax/policies/spherical) with three changes for flight in
+# wind and close to the path:
+# - the disturbance-observer controller (`controller: dob`), which holds the waypoint in wind and under model error;
+# - every episode in wind (mean 0-7 m/s, random horizontal direction, gusts 0-3 m/s) with mass, inertia, drag and
+#   thrust each within +-30 % of nominal; the controller keeps the nominal model;
+# - the needless-offset reward (off_path_per_m: distance from the path beyond 1 m is charged where the path ahead
+#   is clear of spheres) and two training worlds that need it: clutter around a clear path and chicanes.
 # 13 M agent steps (130 M simulation steps, 2x the thesis's 65 M).
-# Variants: configs/spherical_dagger_anchored.yaml (teacher kept to the end), configs/spherical_ppo.yaml (no
-# teacher), configs/offset_dagger.yaml (the thesis's offset action), configs/thesis.yaml (the thesis's own run).
-seed: 1
+seed: 2
 total_steps: 13_000_000   # agent steps (2x the thesis's 6.5 M; 130 M simulation steps)
-scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
+scenario: {train: 0.2, train_walls: 0.13, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.1, train_clear_clutter: 0.07, train_chicane: 0.1, beginner: 0.05, intermediate: 0.08, proficient: 0.04, expert: 0.05}
 env_overrides:
   action: spherical
-  reward: {r_collision: -10000, progress_per_m: 50.0}
+  controller: dob
+  reward: {r_collision: -10000, progress_per_m: 50.0, off_path_per_m: 0.2}
+  perturb:
+    wind_mps: [0.0, 7.0]             # mean wind speed [m/s], random horizontal direction, drawn per episode
+    gust_mps: [0.0, 3.0]             # gusts (Ornstein-Uhlenbeck, tau 2 s): stationary sigma per axis [m/s]
+    mass_scale: [0.7, 1.3]           # true / nominal, drawn per episode (the controller keeps the nominal model)
+    inertia_scale: [0.7, 1.3]
+    drag_scale: [0.7, 1.3]
+    thrust_scale: [0.7, 1.3]
 num_envs: 64
 num_steps: 256
 num_epochs: 4

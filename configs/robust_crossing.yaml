@@ -1,4 +1,4 @@
-# configs/default.yaml with every training episode's spheres crossing the path at 0-2 m/s
+# configs/spherical_dagger.yaml with every training episode's spheres crossing the path at 0-2 m/s
 # (`sphere_cross_mps`: perpendicular to the path, timed to be where the world put them when the quadcopter
 # arrives). Crossing spheres are the one perturbation of the robustness suite that the policy itself, not the
 # controller, fails. The teacher plans against the spheres where they are now (its labels are annealed away by

@@ -1,4 +1,4 @@
-# configs/default.yaml with every training episode drawing a mean wind of 0-2 m/s (random horizontal direction)
+# configs/spherical_dagger.yaml with every training episode drawing a mean wind of 0-2 m/s (random horizontal direction)
 # with gusts of 0-1 m/s, and mass, inertia, drag and thrust limits each within +-20 % of nominal (the robustness
 # suite's level 2; the controller keeps the nominal model). The teacher plans as in a nominal world (its labels
 # are annealed away by half-time). Row of RESULTS.md "Robustness": the policy does not learn to compensate what

@@ -1,4 +1,4 @@
-# configs/default.yaml with the teacher kept to the end of the run: the distillation weight is annealed from 2 to
+# configs/spherical_dagger.yaml with the teacher kept to the end of the run: the distillation weight is annealed from 2 to
 # 0.5 over the whole run instead of to 0 over the first half. Same action (spherical waypoint), reward, mixture
 # and budget. Ablation row of RESULTS.md "Training recipes".
 seed: 1

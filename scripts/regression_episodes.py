@@ -1,6 +1,9 @@
 """Outcomes of a few fixed episodes, the reference of tests/evaluation/test_regression.py.
 
     python scripts/regression_episodes.py > tests/data/regression_episodes.json
+    XLA_FLAGS=--xla_backend_optimization_level=0 python scripts/regression_episodes.py   # as the suite compiles
+
+The recorded ``shipped_expert`` case comes from the second form (the suite's LLVM -O0), the others from the first.
 
 Rerun (and commit the file) only when a change is *meant* to change results -- a new shipped policy, a
 fidelity fix -- and say so in the commit; a refactor must leave the file as it is.
@@ -16,7 +19,8 @@ import numpy as np
 
 CASES = (  # (name, scenario, policy: None = shipped, "zero" = the controller alone, episodes, seed)
     ("controller_beginner", "beginner_off_path", "zero", 4, 7),
-    ("shipped_expert", "expert", None, 4, 11),  # the shipped policy: the spherical student
+    ("shipped_expert", "expert", None, 4, 11),  # the shipped default: the spherical action, the "dob" controller
+    ("spherical_expert", "expert", "spherical", 4, 11),  # the earlier default (quadjax/policies/spherical)
     ("offset_expert", "expert", "offset", 4, 11),  # the offset-action student (quadjax/policies/offset)
 )
 KEYS = ("success", "collision", "progression", "ape_m", "episode_return", "sim_steps")

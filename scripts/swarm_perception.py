@@ -8,7 +8,8 @@ sphere it appears as, and what that radius does to a swarm.
   at 2000 random bearings in the horizontal plane, and within +-30 deg of it, of a level quadcopter; the largest
   distance at which every bearing is seen, half of them, and the guaranteed ranges r / sin(12 deg) (horizontal)
   and r / sin(13.6 deg) (any bearing).
-* **Flights**: the shipped policy and the reactive baseline on ``--row`` (default swap-16) for each bubble radius,
+* **Flights**: a single-agent policy (``--policy``, default the shipped `spherical`) and the reactive baseline
+  on ``--row`` (default swap-16) for each bubble radius,
   ``--episodes`` episodes from the suite's seed of that row.
 """
 
@@ -30,6 +31,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--bubbles", default="0.5,1,2,3", help="bubble radii [m], comma-separated")
     p.add_argument("--seed", type=int, default=12345)
     p.add_argument("--skip-flights", action="store_true")
+    p.add_argument("--policy", default="spherical",
+                   help="the single-agent policy every agent flies (as evaluate.py --policy)")
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
     out: dict = {"detection": {}}
@@ -42,8 +45,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| {r['radius_m']:g} m | +-{elevation:g} deg | {r['seen_all_m']:g} m | {r['seen_half_m']:g} m "
                   f"| {r['guaranteed_horizontal_m']:g} / {r['guaranteed_any_bearing_m']:g} m |")
     if not args.skip_flights:
-        _, shipped = load_policy_fn(None)
-        policies = [("shipped", shipped, dict(shipped.env_options)), ("reactive", reactive_policy, {})]
+        _, shipped = load_policy_fn(args.policy)
+        policies = [(args.policy, shipped, dict(shipped.env_options)), ("reactive", reactive_policy, {})]
         seed = args.seed + list(es.ROWS).index(args.row)
         print(f"\n{args.row}, {args.episodes} episodes\n\n| bubble | policy | success | agent collision | deadlock "
               "| min distance (mean) |\n|---|---|---|---|---|---|")

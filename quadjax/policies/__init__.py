@@ -12,11 +12,13 @@ from quadjax.env.construct import observation_options
 from quadjax.evaluation.episodes import zero_policy
 
 PACKAGE_POLICY_DIR = Path(__file__).resolve().parent
+#: The shipped default (``--policy default`` or none): the spherical waypoint action flown by the disturbance-observer
+#: controller, trained in wind and under model error with the needless-offset reward (`configs/default.yaml`, seed 2).
 DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
-#: Policies shipped in the package, by ``--policy`` name: "spherical", the default (the spherical waypoint action,
-#: trained with `configs/default.yaml`, seed 1), and "offset", in the thesis's waypoint-offset action (trained with
-#: `configs/offset_dagger.yaml`, seed 2). Their results: RESULTS.md.
-PACKAGED_POLICIES = {"spherical": DEFAULT_POLICY, "offset": PACKAGE_POLICY_DIR / "offset"}
+#: Other policies shipped in the package, by ``--policy`` name: "spherical", the earlier default (the same action
+#: flown by the thesis's controller, trained in still air, `configs/spherical_dagger.yaml`, seed 1), and "offset", in
+#: the thesis's waypoint-offset action (`configs/offset_dagger.yaml`, seed 2). Their results: RESULTS.md.
+PACKAGED_POLICIES = {"spherical": PACKAGE_POLICY_DIR / "spherical", "offset": PACKAGE_POLICY_DIR / "offset"}
 
 # Thesis Table 4.1 (controller), 4.2 (standard) and 4.3 (unseen); rates as fractions, None = not reported.
 THESIS_RESULTS: dict[str, dict[str, float | None]] = {

@@ -131,7 +131,8 @@ def test_a_history_policy_trains_loads_and_is_given_its_history_at_evaluation(tm
                                rtol=1e-6, atol=1e-6)
     _, thesis_policy = load_policy_fn("offset")  # the packaged offset policy observes the thesis's single scan
     assert thesis_policy.env_options == {}
-    assert load_policy_fn(None)[1].env_options == {"action": "spherical"}  # the shipped one: its action travels
+    # the shipped one: its action and controller kind travel with it
+    assert load_policy_fn(None)[1].env_options == {"action": "spherical", "controller": "dob"}
 
 
 def test_only_the_cnn_encoder_takes_a_history():

@@ -238,7 +238,7 @@ def test_progress_counts_as_success_only_near_the_path(sph):
 
 
 def test_the_packaged_students_load_by_name():
-    """`evaluate.py --policy spherical` (the default, quadjax/policies/default) and `--policy offset`
+    """`evaluate.py --policy spherical` (quadjax/policies/spherical) and `--policy offset`
     (quadjax/policies/offset): the env options of each travel with it; their fixed episodes are in
     test_regression."""
     from quadjax.policies import NAMED_POLICIES, load_policy_fn
@@ -248,3 +248,4 @@ def test_the_packaged_students_load_by_name():
     assert policy.env_options == {"action": "spherical"}
     assert load_policy_fn("offset")[1].env_options == {}  # the thesis's offset action
     assert load_policy_fn("default")[0] == "shipped default"  # the name `python -m quadjax.export default` takes
+    assert load_policy_fn("default")[1].env_options == {"action": "spherical", "controller": "dob"}

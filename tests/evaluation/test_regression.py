@@ -16,6 +16,9 @@ regression = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(regression)
 
 
+RTOL = {"shipped_expert": 2e-2}
+
+
 def test_fixed_episodes_reproduce_the_recorded_outcomes():
     expected = json.loads((REPO / "tests" / "data" / "regression_episodes.json").read_text())
     got = regression.outcomes()
@@ -23,11 +26,13 @@ def test_fixed_episodes_reproduce_the_recorded_outcomes():
     # XLA compiles for the host CPU, and a CPU without AVX-512 (an AMD EPYC development machine)
     # rounds some float32 operations differently from the one the file was recorded on: over an episode of
     # ~28,000 simulation steps that moves a return by up to 3.4e-4 (relative) and an episode's length by one
-    # step, on the unchanged commit as well. The outcomes must match exactly, the rest to 1e-3: a change that
-    # alters behaviour moves them far more.
+    # step, on the unchanged commit as well. The outcomes must match exactly, the rest to 1e-3, and to 2e-2 for the
+    # shipped default (trained in wind, it turns more sharply: its episodes under LLVM -O0 and -O2 differ by up to
+    # 0.5 % in APE): a change that alters behaviour moves them far more.
     for case, rows in expected.items():
         for key, values in rows.items():
             if key in ("success", "collision"):  # discrete outcomes: exactly
                 np.testing.assert_array_equal(got[case][key], values, err_msg=f"{case} {key}")
             else:  # float32 rounding between differently compiled programs and CPUs
-                np.testing.assert_allclose(got[case][key], values, rtol=1e-3, atol=1e-5, err_msg=f"{case} {key}")
+                np.testing.assert_allclose(got[case][key], values, rtol=RTOL.get(case, 1e-3), atol=1e-5,
+                                           err_msg=f"{case} {key}")

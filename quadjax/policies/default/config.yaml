@@ -1,10 +1,19 @@
-seed: 1
+seed: 2
 total_steps: 13000000
-scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1,
-  train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
+scenario: {train: 0.2, train_walls: 0.13, train_cups: 0.08, train_deep_cups: 0.1,
+  train_clutter: 0.1, train_clear_clutter: 0.07, train_chicane: 0.1, beginner: 0.05,
+  intermediate: 0.08, proficient: 0.04, expert: 0.05}
 env_overrides:
   action: spherical
-  reward: {r_collision: -10000.0, progress_per_m: 50.0}
+  controller: dob
+  reward: {r_collision: -10000.0, progress_per_m: 50.0, off_path_per_m: 0.2}
+  perturb:
+    wind_mps: [0.0, 7.0]
+    gust_mps: [0.0, 3.0]
+    mass_scale: [0.7, 1.3]
+    inertia_scale: [0.7, 1.3]
+    drag_scale: [0.7, 1.3]
+    thrust_scale: [0.7, 1.3]
 num_envs: 64
 num_steps: 256
 num_epochs: 4
@@ -48,5 +57,5 @@ activation: tanh
 log_std_init: -0.5
 updates_per_chunk: 1
 checkpoint_every: 50
-eval_every: 100
+eval_every: 0
 eval_episodes: 16

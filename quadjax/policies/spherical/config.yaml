@@ -1,0 +1,52 @@
+seed: 1
+total_steps: 13000000
+scenario: {train: 0.24, train_walls: 0.15, train_cups: 0.08, train_deep_cups: 0.1,
+  train_clutter: 0.12, beginner: 0.06, intermediate: 0.1, proficient: 0.05, expert: 0.1}
+env_overrides:
+  action: spherical
+  reward: {r_collision: -10000.0, progress_per_m: 50.0}
+num_envs: 64
+num_steps: 256
+num_epochs: 4
+num_minibatches: 8
+learning_rate: 0.0005
+lr_schedule: linear
+adam_eps: 1.0e-05
+gamma: 0.995
+gae_lambda: 0.95
+clip_eps: 0.2
+clip_value_loss: false
+value_clip_eps: 0.2
+vf_coef: 0.5
+ent_coef: 0.001
+max_grad_norm: 0.5
+normalize_advantages: true
+reward_scale: 0.01
+bc_coef: 2.0
+bc_coef_final: 0.0
+bc_anneal_fraction: 0.5
+bc_labels: 512
+bc_label_floor: 0.1
+bc_buffer: 32768
+bc_buffer_batch: 512
+bc_hard_weight: 0.0
+bc_teacher: full
+bc_candidates: false
+obs_norm: nav
+obs_clip: 10.0
+encoder: cnn
+encoder_options: {}
+conv_features: [1]
+conv_kernel: 5
+conv_stride: 2
+wrap_elevation: true
+encoder_features: 32
+share_encoder: false
+actor_hidden: [128, 64, 32]
+critic_hidden: [128, 64, 32]
+activation: tanh
+log_std_init: -0.5
+updates_per_chunk: 1
+checkpoint_every: 50
+eval_every: 100
+eval_episodes: 16
