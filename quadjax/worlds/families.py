@@ -97,11 +97,14 @@ def wall_gap(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return wp, centers, np.full(len(centers), r)
 
 
-def forest(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    wp = _path(rng)
+def _scatter(rng: np.random.Generator, wp: np.ndarray, count: tuple[int, int], gap_m: float, draw) -> tuple[
+        np.ndarray, np.ndarray, np.ndarray]:
+    """U{count} spheres between 15 m after the path's start and 10 m before its end, by rejection: ``draw(rng,
+    point, h, v)`` proposes (centre, radius) around a path point (or None), and a proposal closer than ``gap_m``
+    (surface to surface) to a sphere already placed is drawn again (4000 proposals at most)."""
     pts, tan, s = _polyline(wp)
     length = s[-1]
-    target = int(rng.integers(40, 56))
+    target = int(rng.integers(*count))
     centers: list[np.ndarray] = []
     radii: list[float] = []
     for _ in range(4000):
@@ -109,14 +112,23 @@ def forest(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray
             break
         i = int(np.clip(np.searchsorted(s, rng.uniform(15.0, length - 10.0)), 0, len(s) - 1))
         h, v = _normal_plane(tan[i])
-        rho, phi = 12.0 * np.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * np.pi)
-        c = pts[i] + rho * (np.cos(phi) * h + np.sin(phi) * v)
-        r = rng.uniform(0.8, 2.0)
-        if centers and np.min(np.linalg.norm(np.asarray(centers) - c, axis=1) - np.asarray(radii)) < r + 4.0:
+        proposal = draw(rng, pts, pts[i], h, v)
+        if proposal is None:
+            continue
+        c, r = proposal
+        if centers and np.min(np.linalg.norm(np.asarray(centers) - c, axis=1) - np.asarray(radii)) < r + gap_m:
             continue
         centers.append(c)
         radii.append(r)
     return wp, np.asarray(centers), np.asarray(radii)
+
+
+def forest(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def draw(rng, pts, point, h, v):
+        rho, phi = 12.0 * np.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * np.pi)
+        return point + rho * (np.cos(phi) * h + np.sin(phi) * v), rng.uniform(0.8, 2.0)
+
+    return _scatter(rng, _path(rng), (40, 56), 4.0, draw)
 
 
 def slalom(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -158,27 +170,15 @@ def chicane(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 
 def open_clutter(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    wp = _path(rng)
-    pts, tan, s = _polyline(wp)
-    length = s[-1]
-    target = int(rng.integers(25, 41))
-    centers: list[np.ndarray] = []
-    radii: list[float] = []
-    for _ in range(4000):
-        if len(centers) >= target:
-            break
-        i = int(np.clip(np.searchsorted(s, rng.uniform(15.0, length - 10.0)), 0, len(s) - 1))
-        h, v = _normal_plane(tan[i])
+    def draw(rng, pts, point, h, v):
         r = rng.uniform(1.0, 3.0)
         rho, phi = max(12.0 * np.sqrt(rng.uniform()), r + 2.5), rng.uniform(0.0, 2.0 * np.pi)
-        c = pts[i] + rho * (np.cos(phi) * h + np.sin(phi) * v)
+        c = point + rho * (np.cos(phi) * h + np.sin(phi) * v)
         if np.min(np.linalg.norm(pts - c, axis=1)) - r < 2.5:  # a bend brought the path closer
-            continue
-        if centers and np.min(np.linalg.norm(np.asarray(centers) - c, axis=1) - np.asarray(radii)) < r + 2.5:
-            continue
-        centers.append(c)
-        radii.append(r)
-    return wp, np.asarray(centers), np.asarray(radii)
+            return None
+        return c, r
+
+    return _scatter(rng, _path(rng), (25, 41), 2.5, draw)
 
 
 GENERATORS = {"wall_gap": wall_gap, "forest": forest, "slalom": slalom, "chicane": chicane,
