@@ -9,17 +9,19 @@ import json
 import os
 import pathlib
 
-# Compilation is most of the suite's time on a fresh clone (CI), and much of an XLA:CPU compilation is LLVM
-# optimising the machine code (one evaluate.py run with figures: 23.1 s of compilation by default, 13.5 s at -O0;
-# docs/performance.md). The suite therefore compiles with LLVM's -O0 backend: XLA's own optimisation of
-# the program (fusion, simplification) is the same as in production, the code runs slower but the tests' programs
-# are small. The numbers are IEEE float32 either way; the instructions chosen (fused multiply-adds among them) may
-# round differently, as a different CPU does, which the tests' tolerances are written for. Subprocesses (train.py,
-# evaluate.py) inherit the flag. QUADJAX_TEST_BACKEND_OPT=default tests with the production compiler settings.
-OPT_FLAG = "--xla_backend_optimization_level=0"
-if os.environ.get("QUADJAX_TEST_BACKEND_OPT") != "default" and "xla_backend_optimization_level" not in os.environ.get(
-        "XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {OPT_FLAG}".strip()
+# Compilation is most of the suite's time on a fresh clone (CI), and much of an XLA:CPU compilation is code
+# generation. The suite therefore compiles with LLVM's -O0 backend and XLA:CPU's classic elemental emitters instead
+# of its MLIR fusion emitters (one env step of the "train" mixture: 8.4 s to compile by default, 4.2 s with both
+# flags, on the development machine; docs/performance.md). XLA's own optimisation of the program (fusion,
+# simplification) is the same as in production; the code runs slower, but the tests' programs are small. The
+# numbers are IEEE float32 either way; the instructions chosen (fused multiply-adds among them) may round
+# differently, as a different CPU does, which the tests' tolerances are written for. Subprocesses (train.py,
+# evaluate.py) inherit the flags. QUADJAX_TEST_BACKEND_OPT=default tests with the production compiler settings.
+TEST_XLA_FLAGS = {"xla_backend_optimization_level": "0", "xla_cpu_use_fusion_emitters": "false"}
+if os.environ.get("QUADJAX_TEST_BACKEND_OPT") != "default":
+    _flags = os.environ.get("XLA_FLAGS", "")
+    _added = [f"--{name}={value}" for name, value in TEST_XLA_FLAGS.items() if name not in _flags]
+    os.environ["XLA_FLAGS"] = " ".join([_flags, *_added]).strip()
 
 import jax  # noqa: E402
 import pytest  # noqa: E402

@@ -264,10 +264,10 @@ def test_a_scan_projected_from_its_own_pose_is_the_scan():
 
 
 def test_the_memory_is_the_earlier_scans_nearest_returns_seen_from_the_current_pose():
-    """Reference: the thesis env flown with the same keys and actions (same scans and poses); the memory
-    image at step t is the brute-force projection, from pose t, of the MEMORY_RETURNS nearest returns of the
-    scans taken at the last M multiples of the stride before t (the first scan standing in for the steps
-    before the episode)."""
+    """Reference: the memory env's own scans and poses (those of the thesis env flown with the same keys and
+    actions); the memory image at step t is the brute-force projection, from pose t, of the MEMORY_RETURNS
+    nearest returns of the scans taken at the last M multiples of the stride before t (the first scan standing in
+    for the steps before the episode)."""
     key = jax.random.PRNGKey(5)
     params, mparams = PLAIN.default_params, MEM.default_params
     obs, state = PLAIN.reset(key, params)
@@ -288,9 +288,10 @@ def test_the_memory_is_the_earlier_scans_nearest_returns_seen_from_the_current_p
         action = jnp.asarray([0.8 * np.sin(0.7 * t), -0.5])
         obs, state, *_ = step(jax.random.fold_in(key, t), state, action, params)
         mobs, mstate, *_ = mstep(jax.random.fold_in(key, t), mstate, action, mparams)
-        scans.append(np.asarray(obs["lidar"]))
-        poses.append(np.asarray(state.quad))
-        np.testing.assert_array_equal(mobs["lidar"], obs["lidar"])
+        scans.append(np.asarray(mobs["lidar"]))
+        poses.append(np.asarray(mstate.quad))
+        # the memory changes nothing else (two programs: equal up to their rounding)
+        np.testing.assert_allclose(mobs["lidar"], obs["lidar"], atol=1e-5)
         pushed = [s for s in range(t) if s % MSTRIDE == 0][::-1][:M]
         pushed += [0] * (M - len(pushed))
         pts, ok = (np.concatenate(x) for x in zip(*(returns(s) for s in pushed), strict=True))

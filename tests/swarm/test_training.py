@@ -44,7 +44,10 @@ def test_batch_shapes_and_agent_order(batch):
     assert state.active.shape == (2, 2)
     # agent w * N + i is agent i of world w: its observation is the world's row
     single = env.swarm.reset_env(keys[2], jax.tree.map(lambda x: x[1], env.default_params))[0]
-    np.testing.assert_array_equal(np.asarray(obs["nav"][2:]), np.asarray(single["nav"]))
+    # (attitude and lookahead vector: a straight path's n and b are defined only up to sign, which rounding picks)
+    fields = np.r_[0:3, 9:12]
+    np.testing.assert_allclose(np.asarray(obs["nav"][2:])[:, fields], np.asarray(single["nav"])[:, fields], atol=1e-5)
+    np.testing.assert_allclose(np.abs(obs["nav"][2:]), np.abs(single["nav"]), atol=1e-5)
     actions = jnp.zeros((4, *env.action_space.shape))
     obs, state, reward, terminated, truncated, info = step(keys, state, actions, env.default_params)
     assert reward.shape == terminated.shape == truncated.shape == (4,)

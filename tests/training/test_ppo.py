@@ -8,6 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from flax import struct
+from train_support import assert_same_numbers
 
 from quadjax.env.spaces import ACTION_SPACE, OBSERVATION_SPACE
 from quadjax.training import losses, normalization, ppo
@@ -302,7 +303,7 @@ def test_chunked_updates_are_bit_identical_to_one_train_call(target_run):
         chunks.append(metrics)
     for k in whole:
         joined = np.concatenate([np.asarray(c[k]) for c in chunks])
-        np.testing.assert_array_equal(joined, whole[k][:3], err_msg=k)
+        assert_same_numbers(joined, whole[k][:3], err_msg=k)
 
 
 def test_value_bootstraps_through_truncations_and_vmaps_over_seeds():
