@@ -287,9 +287,12 @@ def _swarm_suite(args: argparse.Namespace, policy_name: str, policy, env_options
         order = list(SUITES["swarm"])
         for row in rows:
             if row in ("swap-8", "crossing-8") or args.only:
-                figure = swarm.trace_figure(policies, row, Path(args.plots) / f"swarm_{row}.png",
-                                            args.seed + order.index(row))
-                print(f"figure: {figure}")
+                traces = swarm.row_traces(policies, row, args.seed + order.index(row))
+                figure = swarm.plot_traces(traces, Path(args.plots) / f"swarm_{row}.png",
+                                           title=f"{row}: top-down traces")
+                name, trace = next(iter(traces.items()))  # the policy's own flight, animated
+                gif = swarm.animate_traces(trace, Path(args.plots) / f"swarm_{row}.gif", title=f"{row}: {name}")
+                print(f"figures: {figure}, {gif}")
     return 0
 
 

@@ -222,6 +222,62 @@ def plot_traces(traces: dict[str, dict[str, np.ndarray]], path: Path, title: str
     return path
 
 
+def animate_traces(trace: dict[str, np.ndarray], path: Path, title: str = "", every: int = 2,
+                   fps: int = 20) -> Path:
+    """An animated top-down view (GIF, matplotlib's Pillow writer) of one `swarm_rollout`: every agent a dot with
+    a fading tail of its last 3 s, its goal a ring, the static spheres grey; an agent that has ended turns green
+    (goal), red (collision) or stays orange (still flying at the end). One frame every ``every`` agent steps
+    (0.1 s each) at ``fps`` frames per second, i.e. real time at the defaults."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    pos, flying = trace["positions"], trace["flying"]
+    steps, n = flying.shape
+    ended_at = np.array([int(np.max(np.nonzero(flying[:, i])[0])) + 1 if flying[:, i].any() else 0
+                         for i in range(n)])
+    end_color = np.where(trace["success"], "tab:green",
+                         np.where(trace["agent_collision"] | trace["sphere_collision"], "tab:red", "tab:orange"))
+    colors = plt.get_cmap("tab20" if n > 10 else "tab10")(np.arange(n) % (20 if n > 10 else 10))
+    last_step = int(min(steps - 1, ended_at.max() + 5))
+    frames = list(range(0, last_step + 1, every))
+    xy_all = np.concatenate([pos[:, :, :2].reshape(-1, 2), trace["goals"][:, :2]])
+    lo, hi = xy_all.min(axis=0) - 3.0, xy_all.max(axis=0) + 3.0
+
+    fig, ax = plt.subplots(figsize=(5.0, 5.0))
+    for c, r in zip(trace["centers"], trace["radii"], strict=True):
+        ax.add_patch(plt.Circle((c[0], c[1]), r, color="0.6", alpha=0.5, lw=0))
+    ax.scatter(trace["goals"][:, 0], trace["goals"][:, 1], s=40, facecolors="none", edgecolors=colors, lw=1.2)
+    tails = [ax.plot([], [], color=colors[i], lw=1.0, alpha=0.6)[0] for i in range(n)]
+    dots = ax.scatter(pos[0, :, 0], pos[0, :, 1], s=22, c=colors, zorder=3)
+    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=8)
+    ax.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), aspect="equal", xlabel="x [m]", ylabel="y [m]")
+    ax.grid(alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+
+    def draw(t):
+        shown = np.minimum(t, ended_at)  # an ended agent stays where it ended
+        for i in range(n):
+            tail = pos[max(0, shown[i] - 30): shown[i] + 1, i]
+            tails[i].set_data(tail[:, 0], tail[:, 1])
+        dots.set_offsets(pos[shown, np.arange(n), :2])
+        done = t >= ended_at
+        dots.set_facecolors([end_color[i] if done[i] else colors[i] for i in range(n)])
+        label.set_text(f"t = {0.1 * t:4.1f} s   arrived {int(np.sum(done & trace['success']))}/{n}")
+        return [*tails, dots, label]
+
+    animation = FuncAnimation(fig, draw, frames=frames, blit=False)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    animation.save(path, writer=PillowWriter(fps=fps), dpi=80)
+    plt.close(fig)
+    return path
+
+
 # ------------------------------------------------------------------------------------------------------------
 # The suite
 # ------------------------------------------------------------------------------------------------------------
@@ -269,9 +325,15 @@ def markdown_table(results: list[dict[str, Any]]) -> str:
 
 
 def trace_figure(policies: list[tuple[str, PolicyFn, dict[str, Any]]], row: str, path: Path, seed: int) -> Path:
-    """`plot_traces` of one episode of ``row`` per policy, the same world for each (drawn from ``seed``)."""
+    """`plot_traces` of `row_traces`: one episode of ``row`` per policy, the same world for each."""
+    return plot_traces(row_traces(policies, row, seed), path, title=f"{row}: top-down traces")
+
+
+def row_traces(policies: list[tuple[str, PolicyFn, dict[str, Any]]], row: str, seed: int
+               ) -> dict[str, dict[str, np.ndarray]]:
+    """One `swarm_rollout` of ``row`` per ``(name, policy, env options)``, the same world for each (from ``seed``)."""
     traces = {}
     for name, policy, options in policies:
         env = row_env(row, **options)
         traces[name] = swarm_rollout(env, policy, jax.random.PRNGKey(seed))
-    return plot_traces(traces, path, title=f"{row}: top-down traces")
+    return traces

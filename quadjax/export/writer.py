@@ -105,6 +105,11 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         # the same float32 arithmetic as quadjax.training.normalization.normalize_obs: sqrt(var + 1e-8)
         arrays[f"{key}_std"] = np.sqrt(np.asarray(loaded.obs_norm.var[key], np.float32) + np.float32(1e-8))
     env_params = make_env(config).default_params
+    if config.swarm:  # a swarm's params stack one world per row; every agent flies the same env params
+        import jax
+
+        swarm_params = jax.tree.map(lambda x: x[0], env_params)
+        env_params = swarm_params.env
     scale, shift, physical_name, physical_doc = kind.physical(env_params)
     if not len(scale) == len(shift) == kind.dim:
         raise ExportError(f"{source}: the {kind_name!r} action's `physical` has {len(scale)} scales and {len(shift)} "
@@ -131,6 +136,10 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
         "physical_shift": list(shift),
         "physical_doc": physical_doc,
     }
+    if config.swarm:  # how the policy was trained to see the others (quadjax.swarm.perception)
+        meta["swarm"] = {"num_agents": int(config.swarm["num_agents"]),
+                         "agent_bubble_m": float(swarm_params.agent_bubble_m),
+                         "agent_radius_m": float(swarm_params.agent_radius_m)}
     return arrays, meta
 
 

@@ -41,6 +41,12 @@ def test_trace_figure(head_on, tmp_path):
     assert tr["positions"].shape == (41, 2, 3) and tr["agent_collision"].all()
     path = es.plot_traces({"zero": tr}, tmp_path / "t.png", title="t")
     assert path.stat().st_size > 1000
+    from PIL import Image  # matplotlib's own dependency
+
+    ended = int(np.max(np.nonzero(tr["flying"].any(axis=1))[0])) + 1  # both end in the head-on collision
+    gif = es.animate_traces(tr, tmp_path / "t.gif", title="t", every=2)
+    with Image.open(gif) as im:  # one frame per 2 steps up to 5 steps past the last agent's end
+        assert im.format == "GIF" and im.n_frames == len(range(0, min(40, ended + 5) + 1, 2))
 
 
 def test_suite_rows_are_the_named_ones():

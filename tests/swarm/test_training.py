@@ -208,3 +208,23 @@ def test_one_update_on_the_swarm_gives_finite_losses(swarm_run):
     changed = jax.tree.map(lambda a, b: bool(np.any(np.asarray(a) != np.asarray(b))),
                            updated.train_state.params, runner.train_state.params)
     assert any(jax.tree.leaves(changed))
+
+
+def test_a_swarm_policy_exports_for_a_flight_computer(swarm_run, tmp_path):
+    """The exporter reads a swarm run's policy (one agent's env params; the bubble the others appear as in its
+    meta), and the ONNX graph acts as the JAX policy on the swarm's own observations."""
+    ort = pytest.importorskip("onnxruntime")
+    from quadjax.export import writer
+
+    trainer, _, updated, _ = swarm_run
+    policy = tmp_path / "swarm_policy.msgpack"
+    checkpoint.save_policy(policy, trainer.config, updated.train_state.params, updated.obs_norm)
+    arrays, meta = writer.actor_weights(policy)
+    assert meta["action"] == "spherical" and meta["swarm"] == {"num_agents": 2, "agent_bubble_m": 2.0,
+                                                               "agent_radius_m": 0.5}
+    assert writer.main([str(policy), "--format", "onnx", "--out", str(tmp_path / "swarm.onnx")]) == 0
+    obs = jax.device_get(updated.obs)
+    want = ppo.make_policy_apply(trainer.config)(updated.train_state.params, updated.obs_norm, updated.obs)
+    session = ort.InferenceSession(str(tmp_path / "swarm.onnx"))
+    action = session.run(["action"], {"lidar": np.asarray(obs["lidar"]), "nav": np.asarray(obs["nav"])})[0]
+    np.testing.assert_allclose(action, np.asarray(want), atol=1e-5)
