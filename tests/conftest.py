@@ -51,19 +51,24 @@ def slow_enabled(config: pytest.Config) -> bool:
 #: them at once and the short files fill the workers' remaining time, instead of one long file running alone at
 #: the end.
 LONGEST_FIRST = (
-    "test_tutorial.py",
     "training/test_train.py",
-    "evaluation/test_evaluate_cli.py",
-    "training/test_scaling.py",
-    "training/test_ppo.py",
+    "env/test_env.py",
+    "agents/test_baselines.py",
+    "test_tutorial.py",
     "worlds/test_perturb.py",
+    "evaluation/test_evaluate_cli.py",
     "env/test_observation_options.py",
     "evaluation/test_regression.py",
-    "agents/test_baselines.py",
-    "env/test_controller_kind.py",
+    "training/test_scaling.py",
+    "training/test_ppo.py",
+    "swarm/test_swarm_env.py",
     "evaluation/test_evaluation.py",
+    "export/test_export.py",
+    "swarm/test_swarm_interfaces.py",
+    "swarm/test_training.py",
+    "env/test_gym.py",
     "bench/test_bench.py",
-    "env/test_env.py",
+    "env/test_controller_kind.py",
 )
 
 

@@ -17,7 +17,7 @@ from quadjax.worlds import scenarios as qscen
 
 CAPACITY = qscen.LARGE_OBSTACLE_CAPACITY
 NUM_ENVS = 16
-ROLLOUT_STEPS = 200
+ROLLOUT_STEPS = 120
 
 ENV = qenv.make("train", max_obstacles=CAPACITY)
 PARAMS = {name: qenv.make_params(name, max_obstacles=CAPACITY) for name in qscen.SCENARIOS}

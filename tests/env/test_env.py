@@ -196,7 +196,7 @@ def test_bang_bang_rollout_finite(scenario):
 
 @pytest.mark.parametrize("scenario", ["train", "dead_end", "helix"])
 def test_rollout_with_many_auto_resets_finite(scenario):
-    """Short time limit: every env auto-resets ~7 times within the rollout (the helix's time limit is 3.5 t_max)."""
+    """Short time limit: every env auto-resets ~4 times within the rollout (the helix's time limit is 3.5 t_max)."""
     params = params_for(scenario, max_sim_steps=290 if scenario != "helix" else 83)
     obs0, traj = rollout(key(9), params, UNIFORM)
     _check_rollout(obs0, traj)

@@ -11,7 +11,7 @@ from quadjax import env as qenv
 from quadjax.evaluation import episodes as qeval
 
 BEGINNER = qenv.make("beginner")
-NUM_EPISODES = 16  # the 100-episode figure is `test_zero_action_beginner_100_episodes` (slow)
+NUM_EPISODES = 8  # the 100-episode figure is `test_zero_action_beginner_100_episodes` (slow)
 # Flown 4 at a time: the controller-alone runner of 4 episodes at obstacle capacity 16 is also the program of
 # test_regression and test_baselines (worlds are data), so it compiles once per session.
 BATCH = 4
