@@ -16,7 +16,7 @@ from quadjax import env as qenv
 from quadjax.worlds import scenarios as qscen
 
 CAPACITY = qscen.LARGE_OBSTACLE_CAPACITY
-NUM_ENVS = 16
+NUM_ENVS = 8
 ROLLOUT_STEPS = 120
 
 ENV = qenv.make("train", max_obstacles=CAPACITY)
