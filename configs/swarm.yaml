@@ -11,16 +11,18 @@
 # disturbance-observer controller, as `evaluate.py --suite swarm` flies them.
 # No teacher: the run starts from the shipped single-agent policy (init_policy: its weights and observation
 # statistics; the network fields below are its own) and fine-tunes it with PPO alone, at a tenth of its learning
-# rate, in the reward it was trained with.
-# 16.8 M agent steps (512 updates of 32,768), about 25 min on 2 CPU cores (12,000 agent steps/s measured with
-# the cores shared; more on idle ones).
+# rate, in its reward without the needless-offset term (in still air).
+# The policy shipped as `--policy swarm` (quadjax/policies/swarm) is this run (seed 0); RESULTS.md "Swarm".
+# 16.8 M agent steps (512 updates of 32,768): 16-18,000 agent steps/s on 2 idle CPU cores, about 16 min (33 min
+# measured with the cores shared).
 seed: 0
 total_steps: 16_777_216   # agent steps: 512 updates of 128 envs x 256 steps
 scenario: {swap: 2, crossing: 1, swap-spheres: 1}
 swarm: {num_agents: 8}    # any quadjax.swarm.make option too (radius_m, agent_bubble_m, ...)
 init_policy: default      # quadjax/policies/default: the shipped single-agent policy
-env_overrides:            # the shipped policy's action and reward
+env_overrides:            # the shipped policy's action and controller (a swarm's default) and its reward
   action: spherical
+  controller: dob
   reward: {r_collision: -10000, progress_per_m: 50.0}
 num_envs: 128             # agents: 16 worlds of 8
 num_steps: 256            # agent steps per env per update (an episode: ~160 to the goal, at most 480)

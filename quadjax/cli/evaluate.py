@@ -93,9 +93,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--policy",
         default=None,
         help="RUN_DIR, checkpoint file, 'zero'/'controller' (the controller alone), 'reactive' (LiDAR heuristic), "
-        "'planner' (privileged upper bound), 'planner-visible' (the planner around only the spheres the scan "
-        "hits), 'planner-far' or 'planner-local' (the other teacher presets), 'offset' (the shipped student in the "
-        "thesis's waypoint-offset action); default: the shipped policy ('spherical', also 'default')",
+        "'planner' (privileged upper bound), the shipped 'spherical' (the earlier default), 'offset' (the "
+        "thesis's waypoint-offset action) or 'swarm' (fine-tuned on swarms); default: the shipped default policy "
+        "('default'), with --suite swarm the shipped 'swarm'",
     )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--novel-worlds", type=int, default=100,
@@ -168,6 +168,8 @@ def main(argv: list[str] | None = None) -> int:
 
     import quadjax.env as qenv
 
+    if args.suite == "swarm" and args.policy is None:
+        args.policy = "swarm"  # the shipped swarm policy; `--policy default` is the single-agent one
     controller = args.suite == "controller"
     if controller and args.policy not in (None, "zero", "controller"):
         print("note: --suite controller evaluates the controller alone; --policy is ignored", file=sys.stderr)
@@ -290,7 +292,7 @@ def _swarm_suite(args: argparse.Namespace, policy_name: str, policy, env_options
                 traces = swarm.row_traces(policies, row, args.seed + order.index(row))
                 figure = swarm.plot_traces(traces, Path(args.plots) / f"swarm_{row}.png",
                                            title=f"{row}: top-down traces")
-                name, trace = next(iter(traces.items()))  # the policy's own flight, animated
+                name, trace = list(traces.items())[-1]  # the evaluated policy's flight (listed last), animated
                 gif = swarm.animate_traces(trace, Path(args.plots) / f"swarm_{row}.gif", title=f"{row}: {name}")
                 print(f"figures: {figure}, {gif}")
     return 0

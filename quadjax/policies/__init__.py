@@ -16,9 +16,12 @@ PACKAGE_POLICY_DIR = Path(__file__).resolve().parent
 #: controller, trained in wind and under model error with the needless-offset reward (`configs/default.yaml`, seed 2).
 DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
 #: Other policies shipped in the package, by ``--policy`` name: "spherical", the earlier default (the same action
-#: flown by the thesis's controller, trained in still air, `configs/spherical_dagger.yaml`, seed 1), and "offset", in
-#: the thesis's waypoint-offset action (`configs/offset_dagger.yaml`, seed 2). Their results: RESULTS.md.
-PACKAGED_POLICIES = {"spherical": PACKAGE_POLICY_DIR / "spherical", "offset": PACKAGE_POLICY_DIR / "offset"}
+#: flown by the thesis's controller, trained in still air, `configs/spherical_dagger.yaml`, seed 1); "offset", in
+#: the thesis's waypoint-offset action (`configs/offset_dagger.yaml`, seed 2); "swarm", the default fine-tuned on
+#: every agent of swarms of 8 (`configs/swarm.yaml`, seed 0; what `evaluate.py --suite swarm` flies by default).
+#: Their results: RESULTS.md.
+PACKAGED_POLICIES = {"spherical": PACKAGE_POLICY_DIR / "spherical", "offset": PACKAGE_POLICY_DIR / "offset",
+                     "swarm": PACKAGE_POLICY_DIR / "swarm"}
 
 # Thesis Table 4.1 (controller), 4.2 (standard) and 4.3 (unseen); rates as fractions, None = not reported.
 THESIS_RESULTS: dict[str, dict[str, float | None]] = {

@@ -228,3 +228,13 @@ def test_a_swarm_policy_exports_for_a_flight_computer(swarm_run, tmp_path):
     session = ort.InferenceSession(str(tmp_path / "swarm.onnx"))
     action = session.run(["action"], {"lidar": np.asarray(obs["lidar"]), "nav": np.asarray(obs["nav"])})[0]
     np.testing.assert_allclose(action, np.asarray(want), atol=1e-5)
+
+
+def test_the_swarm_config_is_the_recipe_of_the_shipped_swarm_policy():
+    """`python train.py --config configs/swarm.yaml` trains what `--policy swarm` ships (the same config), and
+    `evaluate.py --suite swarm` flies it when no --policy is given."""
+    from quadjax.policies import PACKAGED_POLICIES
+
+    shipped = checkpoint.load_policy(PACKAGED_POLICIES["swarm"])
+    assert load_yaml("configs/swarm.yaml") == shipped.config and shipped.config.swarm == {"num_agents": 8}
+    assert load_yaml(PACKAGED_POLICIES["swarm"] / "config.yaml") == shipped.config

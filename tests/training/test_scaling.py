@@ -66,6 +66,42 @@ def test_multi_seed_run_equals_the_seeds_one_by_one(tmp_path):
     assert ckpt.load_policy(multi / "seed_0").config.seed == 0
 
 
+def test_sigterm_saves_every_seeds_checkpoint_and_the_run_resumes(tmp_path):
+    """SIGTERM (what a scheduler sends before it kills a job; Ctrl-C's SIGINT takes the same path, tested in
+    the two-process test of test_scaling.py) stops a two-seed run after the current chunk with both seeds'
+    checkpoints at the same update; --resume finds the two seeds and continues both."""
+    run = tmp_path / "run"
+    # the two-seed smoke program of the test above (XLA's compilation cache has it): the budget and the checkpoint
+    # interval are not part of the compiled update
+    cmd = [sys.executable, str(REPO / "train.py"), "--config", str(SMOKE), "--out", str(run),
+           "--total-steps", str(1024 * 10_000), "--checkpoint-every", "0", "--num-seeds", "2"]
+    env = {**os.environ, "QUADJAX_JAX_CACHE": jax.config.jax_compilation_cache_dir or ""}
+    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 180
+        while len(training.read_metrics(run / "seed_1")) < 2:
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "train.py did not start training"
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "checkpoint saved" in out and "SIGTERM" in err and "Traceback" not in err
+    metas = [ckpt.read(run / f"seed_{s}")["meta"] for s in (0, 1)]
+    done = metas[0]["update"]
+    assert done >= 2 and metas[1]["update"] == done
+    for s in (0, 1):
+        assert [r["update"] for r in training.read_metrics(run / f"seed_{s}")][-1] == done
+    assert train_script.main(["--resume", str(run), "--total-steps", str(1024 * (done + 1))]) == 0
+    for s in (0, 1):
+        rows = training.read_metrics(run / f"seed_{s}")
+        assert [r["update"] for r in rows] == list(range(1, done + 2)) and {r["seed"] for r in rows} == {s}
+        assert ckpt.read(run / f"seed_{s}")["meta"]["update"] == done + 1
+
+
 SHARDED = textwrap.dedent("""
     import json, sys
     import jax, numpy as np
@@ -226,6 +262,7 @@ def test_two_process_run_stops_together_resumes_and_agrees_with_one_process(tmp_
     _close_trees(ckpt.load_policy(out).params, ckpt.load_policy(single).params)
 
 
+@pytest.mark.slow  # two processes coordinating through jax.distributed (a multi-process run)
 def test_two_process_resume_refuses_a_run_directory_only_one_process_sees(tmp_path):
     """Multi-process --resume needs the run directory on a shared file system: when process 1 does not see the
     checkpoint that process 0 sees, both stop with the reason (instead of process 1 starting afresh and the

@@ -8,9 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -270,40 +267,6 @@ def test_train_py_writes_a_run_and_resumes_bit_identically(smoke_run, tmp_path, 
     with pytest.raises(SystemExit):
         parse_train_args(["--resume", str(full), "--num-envs", "8"])  # changes the computation
     assert "num_envs" in capsys.readouterr().err
-
-
-def test_sigterm_saves_every_seeds_checkpoint_and_the_run_resumes(tmp_path):
-    """SIGTERM (what a scheduler sends before it kills a job; Ctrl-C's SIGINT takes the same path, tested in
-    the two-process test of test_scaling.py) stops a two-seed run after the current chunk with both seeds'
-    checkpoints at the same update; --resume finds the two seeds and continues both."""
-    run = tmp_path / "run"
-    cmd = [sys.executable, str(REPO / "train.py"), "--config", str(SMOKE), "--out", str(run),
-           "--total-steps", str(1024 * 10_000), "--checkpoint-every", "0", "--num-seeds", "2"]
-    env = {**os.environ, "QUADJAX_JAX_CACHE": jax.config.jax_compilation_cache_dir or ""}
-    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 180
-        while len(training.read_metrics(run / "seed_1")) < 2:
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, "train.py did not start training"
-            time.sleep(0.2)
-        proc.send_signal(signal.SIGTERM)
-        out, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 130, err
-    assert "checkpoint saved" in out and "SIGTERM" in err and "Traceback" not in err
-    metas = [ckpt.read(run / f"seed_{s}")["meta"] for s in (0, 1)]
-    done = metas[0]["update"]
-    assert done >= 2 and metas[1]["update"] == done
-    for s in (0, 1):
-        assert [r["update"] for r in training.read_metrics(run / f"seed_{s}")][-1] == done
-    assert train_script.main(["--resume", str(run), "--total-steps", str(1024 * (done + 1))]) == 0
-    for s in (0, 1):
-        rows = training.read_metrics(run / f"seed_{s}")
-        assert [r["update"] for r in rows] == list(range(1, done + 2)) and {r["seed"] for r in rows} == {s}
-        assert ckpt.read(run / f"seed_{s}")["meta"]["update"] == done + 1
 
 
 def test_bench_train_reports_throughput():

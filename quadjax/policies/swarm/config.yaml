@@ -1,0 +1,54 @@
+seed: 0
+total_steps: 16777216
+scenario: {swap: 2.0, crossing: 1.0, swap-spheres: 1.0}
+env_overrides:
+  action: spherical
+  controller: dob
+  reward: {r_collision: -10000.0, progress_per_m: 50.0}
+num_envs: 128
+swarm: {num_agents: 8}
+num_steps: 256
+num_epochs: 4
+num_minibatches: 8
+learning_rate: 5.0e-05
+lr_schedule: linear
+adam_eps: 1.0e-05
+gamma: 0.995
+gae_lambda: 0.95
+clip_eps: 0.2
+clip_value_loss: false
+value_clip_eps: 0.2
+vf_coef: 0.5
+ent_coef: 0.0
+max_grad_norm: 0.5
+normalize_advantages: true
+reward_scale: 0.01
+bc_coef: 0.0
+bc_coef_final: 0.0
+bc_anneal_fraction: 1.0
+bc_labels: 2048
+bc_label_floor: 0.1
+bc_buffer: 0
+bc_buffer_batch: 256
+bc_hard_weight: 0.0
+bc_teacher: local
+bc_candidates: false
+obs_norm: nav
+obs_clip: 10.0
+encoder: cnn
+encoder_options: {}
+conv_features: [1]
+conv_kernel: 5
+conv_stride: 2
+wrap_elevation: true
+encoder_features: 32
+share_encoder: false
+actor_hidden: [128, 64, 32]
+critic_hidden: [128, 64, 32]
+activation: tanh
+log_std_init: -0.5
+init_policy: default
+updates_per_chunk: 1
+checkpoint_every: 32
+eval_every: 64
+eval_episodes: 16
