@@ -47,28 +47,36 @@ def slow_enabled(config: pytest.Config) -> bool:
 
 
 #: The test files that take longest on an empty compilation cache (`pytest --durations`), longest first. They are
-#: collected first, so that pytest-xdist (``--dist loadfile`` hands out whole files in collection order) starts
-#: them at once and the short files fill the workers' remaining time, instead of one long file running alone at
-#: the end.
+#: collected first, and pytest-xdist (``--dist loadfile --no-loadscope-reorder`` in pyproject.toml: whole files, in
+#: collection order, instead of ordered by their number of tests) starts them first, so that the short files fill
+#: the workers' remaining time instead of one long file running alone at the end.
 LONGEST_FIRST = (
     "training/test_train.py",
+    "training/test_scaling.py",
     "env/test_env.py",
     "agents/test_baselines.py",
-    "test_tutorial.py",
-    "worlds/test_perturb.py",
     "evaluation/test_evaluate_cli.py",
+    "worlds/test_perturb.py",
     "env/test_observation_options.py",
-    "evaluation/test_regression.py",
-    "training/test_scaling.py",
+    "test_tutorial.py",
     "training/test_ppo.py",
+    "evaluation/test_regression.py",
     "swarm/test_swarm_env.py",
-    "evaluation/test_evaluation.py",
+    "swarm/test_training.py",
     "export/test_export.py",
     "swarm/test_swarm_interfaces.py",
-    "swarm/test_training.py",
     "env/test_gym.py",
+    "agents/test_networks.py",
     "bench/test_bench.py",
+    "worlds/test_scenarios.py",
+    "evaluation/test_evaluation.py",
     "env/test_controller_kind.py",
+    "runtime/test_cond.py",
+    "env/test_spherical.py",
+    "swarm/test_swarm_evaluation.py",
+    "test_docs.py",
+    "env/test_reward.py",
+    "sim/test_controller.py",
 )
 
 
