@@ -11,6 +11,9 @@ sphere), ``deadlock_rate`` (no collision, goal not reached: cut off at the time 
 ``diverged_rate``, ``progression`` and ``ape_m`` (eq 3.37-3.39, per agent); per episode the smallest centre
 distance between two flying agents, its mean (``min_distance_mean_m``) and 5th percentile
 (``min_distance_p5_m``) over episodes.
+
+Figures: `plot_traces` (top-down traces of every agent, one panel per policy) and `animate_traces` (a GIF of one
+policy's episode), both of `swarm_rollout` episodes.
 """
 
 from __future__ import annotations
