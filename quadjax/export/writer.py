@@ -1,6 +1,7 @@
 """Export a trained policy's deterministic actor for a flight computer: ONNX, or NumPy weights + forward file.
 
     python -m quadjax.export default --format onnx --out policy.onnx       # the shipped policy
+    python -m quadjax.export swarm --format onnx --out swarm.onnx          # another shipped one, by name
     python -m quadjax.export runs/x --format numpy --out policy_np/        # policy.npz + policy_numpy.py
 
 What is exported is the actor the evaluation flies (`quadjax.training.ppo.make_policy_apply`, deterministic): the
@@ -54,12 +55,16 @@ class ExportError(ValueError):
 
 def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """``(arrays, meta)`` of the deterministic actor of ``source`` (a run directory, checkpoint or policy
-    file, or ``default`` for the shipped policy), in the layout `quadjax.export.numpy_policy` reads."""
-    from quadjax.policies import DEFAULT_POLICY
+    file, or the name of a shipped policy: ``default``, ``spherical``, ``offset``, ``swarm``), in the layout
+    `quadjax.export.numpy_policy` reads."""
+    from quadjax.policies import DEFAULT_POLICY, PACKAGED_POLICIES
     from quadjax.training.checkpoint import load_policy
     from quadjax.training.task import make_env
 
     path = DEFAULT_POLICY if str(source) == "default" else Path(source)
+    shipped = PACKAGED_POLICIES.get(str(source))
+    if shipped is not None and not path.exists():  # a shipped policy by name; a local path of that name wins
+        path = shipped
     loaded = load_policy(path)  # CheckpointError for a missing or unreadable file
     config = loaded.config
     if config.encoder != "cnn":
@@ -316,7 +321,8 @@ def fly_host_policy(env, act, key, num_episodes: int, params=None, max_steps: in
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m quadjax.export", description=__doc__.splitlines()[0])
-    p.add_argument("policy", help="run directory, checkpoint or policy file; 'default' for the shipped policy")
+    p.add_argument("policy", help="run directory, checkpoint or policy file, or a shipped policy: 'default', "
+                   "'spherical', 'offset', 'swarm'")
     p.add_argument("--format", choices=FORMATS, default="onnx")
     p.add_argument("--out", required=True, help="onnx: the .onnx file; numpy: a directory")
     a = p.parse_args(argv)

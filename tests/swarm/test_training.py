@@ -238,3 +238,6 @@ def test_the_swarm_config_is_the_recipe_of_the_shipped_swarm_policy():
     shipped = checkpoint.load_policy(PACKAGED_POLICIES["swarm"])
     assert load_yaml("configs/swarm.yaml") == shipped.config and shipped.config.swarm == {"num_agents": 8}
     assert load_yaml(PACKAGED_POLICIES["swarm"] / "config.yaml") == shipped.config
+    from quadjax.export import writer  # and it exports by its name
+
+    assert writer.actor_weights("swarm")[1]["swarm"] == {"num_agents": 8, "agent_bubble_m": 2.0, "agent_radius_m": 0.5}
