@@ -178,6 +178,20 @@ def swarm_rollout(env: SwarmEnv, policy: PolicyFn, key: jax.Array, params: Swarm
     }
 
 
+def _end_steps(flying: np.ndarray) -> np.ndarray:
+    """(N,) the step after each agent's last step in flight, from ``flying`` (T + 1, N): the step on which it ended
+    (0 for an agent that never flew)."""
+    return np.array([int(np.max(np.nonzero(fly)[0])) + 1 if fly.any() else 0 for fly in flying.T])
+
+
+def _agent_colors(n: int) -> np.ndarray:
+    """One colour per agent (matplotlib's tab10, or tab20 beyond ten agents), (n, 4) RGBA."""
+    import matplotlib
+
+    cycle = 20 if n > 10 else 10
+    return matplotlib.colormaps[f"tab{cycle}"](np.arange(n) % cycle)
+
+
 def plot_traces(traces: dict[str, dict[str, np.ndarray]], path: Path, title: str = "") -> Path:
     """Top-down traces (x, y) of every agent, one panel per entry of ``traces`` (name -> `swarm_rollout`): a
     line per agent from its start (dot) toward its goal (ring), ending in a green dot at a goal reached, a red
@@ -191,13 +205,12 @@ def plot_traces(traces: dict[str, dict[str, np.ndarray]], path: Path, title: str
     fig, axes = plt.subplots(1, len(traces), figsize=(5.2 * len(traces), 5.8), squeeze=False)
     for ax, (name, tr) in zip(axes[0], traces.items(), strict=True):
         n = tr["positions"].shape[1]
-        colors = plt.get_cmap("tab20" if n > 10 else "tab10")(np.arange(n) % (20 if n > 10 else 10))
+        colors = _agent_colors(n)
+        ends = _end_steps(tr["flying"])
         for c, r in zip(tr["centers"], tr["radii"], strict=True):
             ax.add_patch(plt.Circle((c[0], c[1]), r, color="0.6", alpha=0.5, lw=0))
         for i in range(n):
-            fly = tr["flying"][:, i]
-            last = int(np.max(np.nonzero(fly)[0])) + 1 if fly.any() else 0  # the step on which it ended
-            xy = tr["positions"][: last + 1, i, :2]
+            xy = tr["positions"][: ends[i] + 1, i, :2]
             ax.plot(xy[:, 0], xy[:, 1], color=colors[i], lw=1.2)
             ax.plot(*xy[0], "o", color=colors[i], ms=4)
             ax.plot(*tr["goals"][i, :2], "o", mfc="none", mec=colors[i], ms=7)
@@ -239,11 +252,10 @@ def animate_traces(trace: dict[str, np.ndarray], path: Path, title: str = "", ev
 
     pos, flying = trace["positions"], trace["flying"]
     steps, n = flying.shape
-    ended_at = np.array([int(np.max(np.nonzero(flying[:, i])[0])) + 1 if flying[:, i].any() else 0
-                         for i in range(n)])
+    ended_at = _end_steps(flying)
     end_color = np.where(trace["success"], "tab:green",
                          np.where(trace["agent_collision"] | trace["sphere_collision"], "tab:red", "tab:orange"))
-    colors = plt.get_cmap("tab20" if n > 10 else "tab10")(np.arange(n) % (20 if n > 10 else 10))
+    colors = _agent_colors(n)
     last_step = int(min(steps - 1, ended_at.max() + 5))
     frames = list(range(0, last_step + 1, every))
     xy_all = np.concatenate([pos[:, :, :2].reshape(-1, 2), trace["goals"][:, :2]])
@@ -325,11 +337,6 @@ def markdown_table(results: list[dict[str, Any]]) -> str:
                      f"| {pct(r['deadlock_rate'])} | {m(r['min_distance_mean_m'])} | {m(r['min_distance_p5_m'])} "
                      f"| {m(r['ape_m'])} |")
     return "\n".join(lines)
-
-
-def trace_figure(policies: list[tuple[str, PolicyFn, dict[str, Any]]], row: str, path: Path, seed: int) -> Path:
-    """`plot_traces` of `row_traces`: one episode of ``row`` per policy, the same world for each."""
-    return plot_traces(row_traces(policies, row, seed), path, title=f"{row}: top-down traces")
 
 
 def row_traces(policies: list[tuple[str, PolicyFn, dict[str, Any]]], row: str, seed: int

@@ -57,14 +57,11 @@ def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
     """``(arrays, meta)`` of the deterministic actor of ``source`` (a run directory, checkpoint or policy
     file, or the name of a shipped policy: ``default``, ``spherical``, ``offset``, ``swarm``), in the layout
     `quadjax.export.numpy_policy` reads."""
-    from quadjax.policies import DEFAULT_POLICY, PACKAGED_POLICIES
+    from quadjax.policies import shipped_policy_path
     from quadjax.training.checkpoint import load_policy
     from quadjax.training.task import make_env
 
-    path = DEFAULT_POLICY if str(source) == "default" else Path(source)
-    shipped = PACKAGED_POLICIES.get(str(source))
-    if shipped is not None and not path.exists():  # a shipped policy by name; a local path of that name wins
-        path = shipped
+    path = shipped_policy_path(str(source)) or Path(source)
     loaded = load_policy(path)  # CheckpointError for a missing or unreadable file
     config = loaded.config
     if config.encoder != "cnn":

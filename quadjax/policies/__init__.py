@@ -42,13 +42,22 @@ THESIS_RESULTS: dict[str, dict[str, float | None]] = {
 NAMED_POLICIES = ("zero", "controller", "reactive", "planner", "default", *PACKAGED_POLICIES)
 
 
+def shipped_policy_path(name: str) -> Path | None:
+    """The directory of the policy shipped under ``name`` (``"default"`` or a name of `PACKAGED_POLICIES`), or None
+    when ``name`` names none of them or a local file or directory of that name exists (a local path wins)."""
+    if Path(name).exists():
+        return None
+    return DEFAULT_POLICY if name == "default" else PACKAGED_POLICIES.get(name)
+
+
 def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
     """Resolve ``--policy``: None (shipped default), 'zero'/'controller', 'reactive' (LiDAR heuristic,
     `quadjax.agents.reactive`), 'planner' (privileged, `quadjax.agents.planner`), a name of
     `PACKAGED_POLICIES` (another policy shipped in the package), a run directory or a checkpoint; 'default' names
     the shipped default (as for
     ``python -m quadjax.export default``)."""
-    if spec == "default" and not Path(spec).exists():  # a local directory of that name wins
+    shipped = None if spec is None else shipped_policy_path(spec)
+    if spec == "default" and shipped is not None:
         spec = None
     if spec in ("zero", "controller"):
         return "controller (zero action)", zero_policy
@@ -60,8 +69,8 @@ def load_policy_fn(spec: str | None) -> tuple[str, PolicyFn]:
         from quadjax.agents.planner import make_planner_policy
 
         return "planner (privileged, knows the spheres)", make_planner_policy()
-    packaged = spec in PACKAGED_POLICIES and not Path(spec).exists()  # a local directory of that name wins
-    path = DEFAULT_POLICY if spec is None else (PACKAGED_POLICIES[spec] if packaged else Path(spec))
+    packaged = spec is not None and shipped is not None
+    path = DEFAULT_POLICY if spec is None else (shipped or Path(spec))
     if not path.exists():
         if spec is None:
             raise FileNotFoundError(

@@ -232,7 +232,7 @@ def test_a_swarm_policy_exports_for_a_flight_computer(swarm_run, tmp_path):
 
 def test_the_swarm_config_is_the_recipe_of_the_shipped_swarm_policy():
     """`python train.py --config configs/swarm.yaml` trains what `--policy swarm` ships (the same config), and
-    `evaluate.py --suite swarm` flies it when no --policy is given."""
+    the exporter takes it by its name."""
     from quadjax.policies import PACKAGED_POLICIES
 
     shipped = checkpoint.load_policy(PACKAGED_POLICIES["swarm"])

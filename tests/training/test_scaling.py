@@ -68,7 +68,7 @@ def test_multi_seed_run_equals_the_seeds_one_by_one(tmp_path):
 
 def test_sigterm_saves_every_seeds_checkpoint_and_the_run_resumes(tmp_path):
     """SIGTERM (what a scheduler sends before it kills a job; Ctrl-C's SIGINT takes the same path, tested in
-    the two-process test of test_scaling.py) stops a two-seed run after the current chunk with both seeds'
+    the (slow) two-process test below) stops a two-seed run after the current chunk with both seeds'
     checkpoints at the same update; --resume finds the two seeds and continues both."""
     run = tmp_path / "run"
     # the two-seed smoke program of the test above (XLA's compilation cache has it): the budget and the checkpoint
