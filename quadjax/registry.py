@@ -34,6 +34,7 @@ ENCODERS: dict[str, Any] = {
 ACTIONS: dict[str, Any] = {
     "offset": "quadjax.env.actions.offset:OffsetAction",  # the waypoint's sideways offset 5 m ahead (thesis 3.3.1)
     "spherical": "quadjax.env.actions.spherical:SphericalAction",  # a 3-D waypoint around the quadcopter (thesis 5.2)
+    "pursuit": "quadjax.env.actions.pursuit:PursuitAction",  # the same, aimed from the line of sight to the path
 }
 
 _NAME = re.compile(r"[a-z][a-z0-9_]*\Z")

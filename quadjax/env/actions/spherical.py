@@ -55,15 +55,40 @@ def _frame(path: qpath.Path, u_closest: jax.Array) -> tuple[jax.Array, jax.Array
     return (t, *qpath.lateral_frame(t))
 
 
-def waypoint(path: qpath.Path, u_closest: jax.Array, position: jax.Array, action: jax.Array,
-             radius_m) -> jax.Array:
-    """w (3,) for action a (module docstring), around ``position`` in the frame at the closest point."""
+Frame = tuple[jax.Array, jax.Array, jax.Array]  # (forward, left, up) unit vectors (3,) each
+
+
+def waypoint_in(frame: Frame, position: jax.Array, action: jax.Array, radius_m) -> jax.Array:
+    """w (3,) for action a in the orthonormal ``frame`` (forward, left, up): azimuth about up from forward,
+    elevation toward up, radius (module docstring)."""
     a = jnp.clip(action, -1.0, 1.0)
-    t, h, v = _frame(path, u_closest)
+    t, h, v = frame
     az, el = jnp.pi * a[0], 0.5 * jnp.pi * a[1]
     r = radius_m * 0.5 * (a[2] + 1.0)
     direction = jnp.cos(el) * jnp.cos(az) * t + jnp.cos(el) * jnp.sin(az) * h + jnp.sin(el) * v
     return position + r * direction
+
+
+def action_in(frame: Frame, position: jax.Array, target: jax.Array, radius_m) -> jax.Array:
+    """The action (3,) whose waypoint in ``frame`` is ``target`` (`waypoint_in` inverted): its direction from
+    ``position``, the radius min(|target - position|, ``radius_m``) (a target farther away is flown toward at
+    full radius)."""
+    t, h, v = frame
+    d = target - position
+    dist = jnp.linalg.norm(d)
+    e = d / jnp.maximum(dist, 1e-9)
+    az = jnp.arctan2(e @ h, e @ t) / jnp.pi
+    el = jnp.arcsin(jnp.clip(e @ v, -1.0, 1.0)) / (0.5 * jnp.pi)
+    rad = 2.0 * jnp.minimum(dist, radius_m) / jnp.maximum(radius_m, 1e-6) - 1.0
+    action = jnp.stack([az, el, rad])
+    action = jnp.where(dist > 1e-6, action, jnp.array([0.0, 0.0, -1.0]))  # at the target: hold (radius 0)
+    return jnp.clip(jnp.where(jnp.isfinite(action), action, 0.0), -1.0, 1.0)
+
+
+def waypoint(path: qpath.Path, u_closest: jax.Array, position: jax.Array, action: jax.Array,
+             radius_m) -> jax.Array:
+    """w (3,) for action a (module docstring), around ``position`` in the frame at the closest point."""
+    return waypoint_in(_frame(path, u_closest), position, action, radius_m)
 
 
 def apply_action(path: qpath.Path, u_closest: jax.Array, position: jax.Array, action: jax.Array,
@@ -86,19 +111,9 @@ def reference(segment: Segment, position: jax.Array, slow_radius_m) -> tuple[jax
 
 def action_toward(path: qpath.Path, u_closest: jax.Array, position: jax.Array, target: jax.Array,
                   radius_m) -> jax.Array:
-    """The action (3,) whose waypoint is ``target`` (`waypoint` inverted): its direction from ``position`` in the
-    frame at the closest point, the radius min(|target - position|, ``radius_m``) (a target farther away is
-    flown toward at full radius)."""
-    t, h, v = _frame(path, u_closest)
-    d = target - position
-    dist = jnp.linalg.norm(d)
-    e = d / jnp.maximum(dist, 1e-9)
-    az = jnp.arctan2(e @ h, e @ t) / jnp.pi
-    el = jnp.arcsin(jnp.clip(e @ v, -1.0, 1.0)) / (0.5 * jnp.pi)
-    rad = 2.0 * jnp.minimum(dist, radius_m) / jnp.maximum(radius_m, 1e-6) - 1.0
-    action = jnp.stack([az, el, rad])
-    action = jnp.where(dist > 1e-6, action, jnp.array([0.0, 0.0, -1.0]))  # at the target: hold (radius 0)
-    return jnp.clip(jnp.where(jnp.isfinite(action), action, 0.0), -1.0, 1.0)
+    """The action (3,) whose waypoint is ``target`` (`waypoint` inverted, `action_in` in the frame at the
+    closest point)."""
+    return action_in(_frame(path, u_closest), position, target, radius_m)
 
 
 class SphericalAction:
