@@ -1,6 +1,6 @@
 """The pursuit waypoint action (quadjax.env.actions.pursuit) against a NumPy transcription of its frame (an
 axis-angle rotation, not the module's Rodrigues form), the teacher's inverse, and the invariant it exists for: a
-zero action holds the empty helix where the spherical action's zero drifts off it."""
+zero action holds the helix where the spherical action's zero drifts off it."""
 
 from __future__ import annotations
 
@@ -107,7 +107,7 @@ def _zero_action_path_error(kind: str) -> float:
 
 
 @pytest.mark.parametrize("kind, low, high", [("pursuit", 0.0, 0.5), ("spherical", 2.0, np.inf)])
-def test_a_zero_action_holds_the_empty_helix_only_in_the_pursuit_frame(kind, low, high):
+def test_a_zero_action_holds_the_helix_only_in_the_pursuit_frame(kind, low, high):
     """The invariant the action exists for: its zero is pure pursuit of the lookahead point, so it stays on the
     helix (R = 110 m: a 5 m chord cuts 0.1 m); the spherical zero flies the tangent and drifts off by metres."""
     assert low <= _zero_action_path_error(kind) < high

@@ -3,11 +3,12 @@ to the path's lookahead point, so that a zero action steers back onto the path.
 
 In the spherical action (`quadjax.env.actions.spherical`) a zero azimuth and elevation fly along the path's
 tangent at the closest point: nothing pulls the quadcopter back onto the path, so any bias of the policy
-integrates into a steady offset (metres on an empty helix), and after a detour the policy itself has to aim
-back. The thesis's offset action (eq 3.26-3.27) is anchored on the path instead: its zero is the path itself,
-which is why it flies precisely (0.2-1.9 m APE), but it always flies on at cruise speed and cannot slow,
-climb steeply or turn back (it fails the dead end). This kind keeps the spherical action's waypoint around the
-quadcopter -- it can still hover, back up and climb -- and takes its forward axis from the path instead:
+integrates into a steady offset (metres on the helix, where nothing needs a detour), and after a detour the
+policy itself has to aim back. The thesis's offset action (eq 3.26-3.27) is anchored on the path instead: its
+zero is the path itself, which is why it flies precisely (0.2-1.9 m APE), but it always flies on at cruise
+speed and cannot slow, climb steeply or turn back (it fails the dead end). This kind keeps the spherical
+action's waypoint around the quadcopter -- it can still hover, back up and climb -- and takes its forward axis
+from the path instead:
 
     e = unit(p_{T,Delta} - p),   p_{T,Delta} the path's point ``lookahead_m`` (Delta, Table 3.4) ahead of the
     closest point (the point of the observation's last three entries, eq 3.28),
@@ -45,17 +46,25 @@ def rotate_onto(t: jax.Array, e: jax.Array, x: jax.Array) -> jax.Array:
     return c * x + vec3.cross(w, x) + w * vec3.dot(w, x) / jnp.maximum(1.0 + c, 1e-6)
 
 
-def frame(path: qpath.Path, u_closest: jax.Array, position: jax.Array, lookahead_m) -> spherical.Frame:
-    """(e, h', v'): the line of sight to the lookahead point and the turned lateral axes (module docstring)."""
-    _, d1, _ = qpath.evaluate(path, u_closest)
-    t = d1 / jnp.maximum(jnp.linalg.norm(d1), 1e-9)
-    h, v = qpath.lateral_frame(t)
-    p_look = qpath.evaluate(path, jnp.minimum(u_closest + lookahead_m, path.length))[0]
+def lookahead_point(path: qpath.Path, u_closest: jax.Array, lookahead_m) -> jax.Array:
+    """p_{T,Delta} (3,): the path's point ``lookahead_m`` ahead of the closest point (at most its end)."""
+    return qpath.evaluate(path, jnp.minimum(u_closest + lookahead_m, path.length))[0]
+
+
+def frame_at(path: qpath.Path, u_closest: jax.Array, position: jax.Array, p_look: jax.Array) -> spherical.Frame:
+    """(e, h', v') for the lookahead point ``p_look``: the line of sight to it and the path frame's lateral axes
+    turned onto it (module docstring)."""
+    t, h, v = spherical.path_frame(path, u_closest)
     d = p_look - position
     dist = jnp.linalg.norm(d)
     e = jnp.where(dist > 1e-3, d / jnp.maximum(dist, 1e-9), t)
     e = jnp.where(vec3.dot(t, e) > -0.999, e, t)  # a lookahead point straight behind: keep the path's frame
     return e, rotate_onto(t, e, h), rotate_onto(t, e, v)
+
+
+def frame(path: qpath.Path, u_closest: jax.Array, position: jax.Array, lookahead_m) -> spherical.Frame:
+    """(e, h', v'): the line of sight to the lookahead point and the turned lateral axes (module docstring)."""
+    return frame_at(path, u_closest, position, lookahead_point(path, u_closest, lookahead_m))
 
 
 class PursuitAction:
@@ -90,7 +99,6 @@ class PursuitAction:
     def toward(path: qpath.Path, u_path: jax.Array, position: jax.Array, offset: jax.Array, params) -> jax.Array:
         """The action toward the lookahead point displaced by the world-frame ``offset`` (3,) (a teacher's label,
         `quadjax.agents.planner`): zero for a zero offset and a target beyond the radius."""
-        u_look = jnp.minimum(u_path + params.lookahead_m, path.length)
-        target = qpath.evaluate(path, u_look)[0] + offset
-        axes = frame(path, u_path, position, params.lookahead_m)
-        return spherical.action_in(axes, position, target, params.waypoint_radius_m)
+        p_look = lookahead_point(path, u_path, params.lookahead_m)
+        axes = frame_at(path, u_path, position, p_look)
+        return spherical.action_in(axes, position, p_look + offset, params.waypoint_radius_m)

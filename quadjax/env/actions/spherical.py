@@ -48,7 +48,7 @@ def hold(position: jax.Array) -> Segment:
     return Segment(start=position, end=position)
 
 
-def _frame(path: qpath.Path, u_closest: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+def path_frame(path: qpath.Path, u_closest: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
     """(t, h, v): the path's unit tangent at the closest point and its world-anchored lateral axes."""
     _, d1, _ = qpath.evaluate(path, u_closest)
     t = d1 / jnp.maximum(jnp.linalg.norm(d1), 1e-9)
@@ -88,7 +88,7 @@ def action_in(frame: Frame, position: jax.Array, target: jax.Array, radius_m) ->
 def waypoint(path: qpath.Path, u_closest: jax.Array, position: jax.Array, action: jax.Array,
              radius_m) -> jax.Array:
     """w (3,) for action a (module docstring), around ``position`` in the frame at the closest point."""
-    return waypoint_in(_frame(path, u_closest), position, action, radius_m)
+    return waypoint_in(path_frame(path, u_closest), position, action, radius_m)
 
 
 def apply_action(path: qpath.Path, u_closest: jax.Array, position: jax.Array, action: jax.Array,
@@ -113,7 +113,7 @@ def action_toward(path: qpath.Path, u_closest: jax.Array, position: jax.Array, t
                   radius_m) -> jax.Array:
     """The action (3,) whose waypoint is ``target`` (`waypoint` inverted, `action_in` in the frame at the
     closest point)."""
-    return action_in(_frame(path, u_closest), position, target, radius_m)
+    return action_in(path_frame(path, u_closest), position, target, radius_m)
 
 
 class SphericalAction:
