@@ -29,6 +29,7 @@ SHELL_CAPACITY = 64  # train_shells: a cup of SHELL_CAPACITY - RANDOM_SLOTS smal
 RANDOM_SLOTS = 6  # the last RANDOM_SLOTS obstacle slots are reserved for randomly placed spheres
 RANDOM_PATH_WAYPOINTS = 7
 PLACEMENT_TRIES = 8
+CLEAR_CHECK_POINTS = 96  # path points at which clutter around a clear path is checked against the whole path
 WALL_SLOTS = 8  # the first WALL_SLOTS obstacle slots can hold a random sphere wall (training worlds)
 CUP_SLOTS = OBSTACLE_CAPACITY - RANDOM_SLOTS  # the first CUP_SLOTS slots can hold a random cup (training worlds)
 GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
@@ -114,6 +115,11 @@ CLUTTER = ClutterRange(count=10)
 #: (centre) from it: the path stays clear, no detour is needed.
 CLEAR_CLUTTER = ClutterRange(count=10, radius_m=(0.6, 3.0), half_length_m=20.0, tube_m=12.0, gap_m=2.5,
                              path_clear_m=1.5)
+#: The ``train_clear_large`` cluster: 4 large spheres, r 6-30 m, over 80 m of path, their surfaces at least 2 m and
+#: their centres at most 40 m from it: walls of sphere beside a clear path, which the LiDAR sees for long stretches
+#: (the helix winds 10 m outside a sphere of radius 100 m); no detour is needed.
+CLEAR_LARGE = ClutterRange(count=4, radius_m=(6.0, 30.0), half_length_m=40.0, tube_m=40.0, gap_m=3.0,
+                           path_clear_m=2.0)
 NO_CHICANE = ChicaneRange()
 #: The ``train_chicane`` world: 2-3 alternating spheres.
 CHICANE = ChicaneRange(count=3)
@@ -452,6 +458,8 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         )
     if name == "train_clear_clutter":  # quadjax's extra training world: small spheres around a clear path
         return random_spec((), obstacle_capacity=cap, clutter=CLEAR_CLUTTER)
+    if name == "train_clear_large":  # quadjax's extra training world: large spheres beside a clear path
+        return random_spec((), obstacle_capacity=cap, clutter=CLEAR_LARGE)
     if name == "train_chicane":  # quadjax's extra training world: spheres that need alternating detours
         return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, chicane=CHICANE)
     if name == "horizontal":
@@ -480,6 +488,7 @@ SCENARIOS = (
     "train_shells",
     "train_clutter",
     "train_clear_clutter",
+    "train_clear_large",
     "train_chicane",
     "beginner",
     "beginner_off_path",
@@ -562,14 +571,15 @@ def stack_specs(specs: Sequence[ScenarioSpec]) -> ScenarioSpec:
 # --------------------------------------------------------------------------------------------------------
 # Generating worlds (jittable)
 # --------------------------------------------------------------------------------------------------------
-def _place_first_fit(cand, r, end, centers, radii, mask, slot, active, gap_m):
-    """Write into ``slot`` the first candidate sphere (cand[j], r[j]) that stays farther than r + 5 m from the
-    path's end and than ``gap_m`` (surface to surface) from every sphere already placed; where none fits, or the
-    slot is not ``active``, the slot is left as it was (rejection sampling with a fixed number of tries)."""
+def _place_first_fit(cand, r, end, centers, radii, mask, slot, active, gap_m, allowed=True):
+    """Write into ``slot`` the first candidate sphere (cand[j], r[j]) that is ``allowed`` and stays farther than
+    r + 5 m from the path's end and than ``gap_m`` (surface to surface) from every sphere already placed; where
+    none fits, or the slot is not ``active``, the slot is left as it was (rejection sampling with a fixed number
+    of tries)."""
     ok_end = jnp.linalg.norm(cand - end, axis=-1) > r + 5.0
     dist = jnp.linalg.norm(cand[:, None, :] - centers[None, :, :], axis=-1)
     ok_other = jnp.all((dist > r[:, None] + radii[None, :] + gap_m) | ~mask[None, :], axis=-1)
-    ok = ok_end & ok_other
+    ok = ok_end & ok_other & allowed
     j = jnp.argmax(ok)
     placed = active & ok[j]
     centers = centers.at[slot].set(jnp.where(placed, cand[j], centers[slot]))
@@ -704,12 +714,15 @@ def _place_clutter(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, ma
     after another, each at u ~ U(u_c - half_length, u_c + half_length) (u_c ~ U(0.35, 0.65) L, clipped to the
     path), offset by rho (cos psi n + sin psi b) with rho = tube sqrt(U) (uniform over the disk); a candidate
     within ``gap_m`` (surface to surface) of a sphere already placed, or within r + 5 m of the path's end, is
-    rejected; after PLACEMENT_TRIES rejections the slot stays empty."""
+    rejected; after PLACEMENT_TRIES rejections the slot stays empty. With ``path_clear_m`` > 0 a candidate whose
+    surface comes closer than path_clear_m - 0.5 m to any of CLEAR_CHECK_POINTS points spread over the whole path
+    is rejected too (a bend elsewhere must not bring the path into a sphere placed beside one point of it)."""
     r_lo, r_hi, half_len, tube, gap, path_clear = (spec.clutter_ranges[i] for i in range(6))
     k_c, k_slots = jax.random.split(key)
     u_c = jax.random.uniform(k_c, (), minval=0.35, maxval=0.65) * path.length
     end = path.waypoints[path.num_waypoints - 1]
     k = min(CUP_SLOTS, centers.shape[0])
+    check = jax.vmap(lambda s: qpath.evaluate(path, s)[0])(jnp.linspace(0.0, 1.0, CLEAR_CHECK_POINTS) * path.length)
 
     def place(carry, inputs):
         centers, radii, mask = carry
@@ -723,7 +736,9 @@ def _place_clutter(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, ma
         psi = jax.random.uniform(kpsi, (PLACEMENT_TRIES,), maxval=2.0 * jnp.pi)
         base, _, nrm, bin_ = jax.vmap(lambda s: qpath.frame(path, s))(u)
         cand = base + rho[:, None] * (jnp.cos(psi)[:, None] * nrm + jnp.sin(psi)[:, None] * bin_)
-        return _place_first_fit(cand, r, end, centers, radii, mask, i, i < spec.clutter_count, gap), None
+        surface = jnp.min(vec3.norm(cand[:, None, :] - check[None, :, :]), axis=1) - r
+        clear = (path_clear <= 0.0) | (surface >= path_clear - 0.5)
+        return _place_first_fit(cand, r, end, centers, radii, mask, i, i < spec.clutter_count, gap, clear), None
 
     keys = jax.random.split(k_slots, k)
     (centers, radii, mask), _ = jax.lax.scan(place, (centers, radii, mask), (jnp.arange(k), keys))

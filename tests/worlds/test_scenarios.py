@@ -586,6 +586,26 @@ def test_train_clear_clutter_surrounds_the_path_without_blocking_it():
         assert d.max() <= clutter.tube_m + 0.05
 
 
+def test_train_clear_large_puts_large_spheres_beside_a_clear_path():
+    """train_clear_large against a dense polyline of every world's path (3001 points, not the 96 the placement
+    checks): every sphere's surface stays farther than path_clear_m - 0.6 m from the whole path, the spheres are
+    large (r within radius_m) and near (centre within tube_m of the path), and most worlds hold at least 3."""
+    large = qscen.CLEAR_LARGE
+    w = worlds(qscen.named_spec("train_clear_large"), seed=11)
+    m = active(w)
+    c, r = np.asarray(w.centers, np.float64), np.asarray(w.radii, np.float64)
+    pts = path_points(w, np.linspace(0.0, 1.0, 3001))
+    assert not m[:, qscen.CUP_SLOTS:].any()  # no random sphere on the path
+    assert not m[:, large.count: qscen.CUP_SLOTS].any()
+    assert (m.sum(axis=1) >= 3).mean() >= 0.75
+    for k in range(NUM_WORLDS):
+        idx = np.flatnonzero(m[k])
+        d = np.linalg.norm(c[k, idx][:, None] - pts[k][None], axis=-1).min(axis=1)
+        assert (d - r[k, idx]).min() >= large.path_clear_m - 0.6, (k, (d - r[k, idx]).min())
+        assert d.max() <= large.tube_m + 0.05
+        assert ((r[k, idx] >= large.radius_m[0]) & (r[k, idx] <= large.radius_m[1])).all()
+
+
 def test_train_chicane_spheres_block_the_path_from_alternating_sides_and_leave_a_passage():
     """train_chicane against a NumPy check of every world: 2-3 chicane spheres, each covering the path (centre
     closer to the path than its radius minus cover_m's low), consecutive ones on opposite sides of it (their
