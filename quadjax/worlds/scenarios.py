@@ -47,10 +47,12 @@ class CupRange(NamedTuple):
     outer_max_m: float = 12.0  # shell radius capped at this minus the sphere radius (the rim stays in reach)
     tilt_deg: float = 20.0  # axis = the path tangent tilted by up to this
     offset_m: float = 2.0  # the cup's centre displaced by up to this in the normal plane
-    layout: str = "cap"  # "cap": a Fibonacci spiral over the cap; "ring": a closed rim ring plus a bottom sphere
+    layout: str = "cap"  # "cap": a Fibonacci spiral over the cap; "ring": a closed rim ring plus a bottom sphere;
+    # "annulus": the ring with a smaller plug sphere at the rim circle's centre (`_place_cup`)
+    opening_m: tuple[float, float] = (2.0, 3.0)  # annulus: the passage between plug and ring beyond both safety radii
 
 
-CUP_LAYOUTS = ("cap", "ring")
+CUP_LAYOUTS = ("cap", "ring", "annulus")
 #: A cup whose rim is a closed ring of 9 spheres (neighbours' surfaces < 2 m apart, so no gap lets the
 #: quadcopter through) plus one bottom sphere that plugs the ring's hole: every line parallel to the cup's
 #: axis up to 10.5-11.3 m from it collides (test_scenarios), beyond the action's straight reach (10 m), while
@@ -69,6 +71,14 @@ DEEP_CUP = CupRange(
 SHELL_CUP = CupRange(
     count=SHELL_CAPACITY - RANDOM_SLOTS, shell_m=(8.0, 10.5), sphere_m=(1.4, 2.2), half_angle_deg=(75.0, 95.0),
     jitter_m=(0.0, 0.3), outer_max_m=12.0, tilt_deg=10.0, offset_m=1.0, layout="cap",
+)
+#: A flat annulus (``train_rings``): a closed ring of 9 spheres (r 4.2-4.6 m, centres on a circle of 11-12 m in the
+#: plane normal to the path, the axis tilted by up to 10 deg) round a plug sphere on the path, which leaves a
+#: passage of 2-3.5 m beyond both safety radii between plug and ring: an opening that must be threaded (the way
+#: round the outside of the ring is 16-18 m off the path).
+RING_OPENING = CupRange(
+    count=10, shell_m=(11.0, 12.0), sphere_m=(4.2, 4.6), half_angle_deg=(90.0, 90.0), jitter_m=(0.0, 0.0),
+    outer_max_m=17.0, tilt_deg=10.0, offset_m=1.0, layout="annulus", opening_m=(2.0, 3.5),
 )
 NO_CUP = CupRange(count=0)
 
@@ -153,7 +163,9 @@ class ScenarioSpec:
     cup_tilt: jax.Array  # () max tilt of the cup's axis from the path tangent [rad]
     cup_offset_m: jax.Array  # () max displacement of the cup's centre in the normal plane
     cup_outer_max_m: jax.Array  # () shell radius <= this minus the sphere radius
-    cup_ring: jax.Array  # () bool: CupRange.layout == "ring"
+    cup_ring: jax.Array  # () bool: CupRange.layout == "ring" or "annulus"
+    cup_annulus: jax.Array  # () bool: CupRange.layout == "annulus"
+    cup_opening: jax.Array  # (2,) CupRange.opening_m
     clutter_count: jax.Array  # () int32: a cluster of this many small spheres (0 = none; see `_place_clutter`)
     clutter_ranges: jax.Array  # (6,) ClutterRange's radius low/high, half_length_m, tube_m, gap_m, path_clear_m
     chicane_count: jax.Array  # () int32: a chicane of U{2..chicane_count} spheres (0 = none; `_place_chicane`)
@@ -331,8 +343,11 @@ def _check_cup(cup: CupRange, slots: int = CUP_SLOTS) -> None:
         raise ValueError(f"cup offset_m = {cup.offset_m} must be in [0, 50]")
     if cup.layout not in CUP_LAYOUTS:
         raise ValueError(f"cup layout = {cup.layout!r} must be one of {', '.join(CUP_LAYOUTS)}")
-    if cup.layout == "ring" and cup.count and cup.count < 4:
-        raise ValueError(f"cup count = {cup.count} must be in [4, {slots}] for the ring layout")
+    if cup.layout in ("ring", "annulus") and cup.count and cup.count < 4:
+        raise ValueError(f"cup count = {cup.count} must be in [4, {slots}] for the {cup.layout} layout")
+    lo, hi = cup.opening_m
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi <= 50.0):
+        raise ValueError(f"cup opening_m = ({lo}, {hi}) must satisfy 0 <= low <= high <= 50")
 
 
 def _spec(
@@ -391,7 +406,9 @@ def _spec(
         cup_tilt=f32(np.deg2rad(cup.tilt_deg)),
         cup_offset_m=f32(cup.offset_m),
         cup_outer_max_m=f32(cup.outer_max_m),
-        cup_ring=jnp.asarray(cup.layout == "ring"),
+        cup_ring=jnp.asarray(cup.layout in ("ring", "annulus")),
+        cup_annulus=jnp.asarray(cup.layout == "annulus"),
+        cup_opening=f32(cup.opening_m),
         clutter_count=jnp.asarray(clutter.count, jnp.int32),
         clutter_ranges=f32([*clutter.radius_m, clutter.half_length_m, clutter.tube_m, clutter.gap_m,
                             clutter.path_clear_m]),
@@ -458,6 +475,8 @@ def named_spec(name: str, obstacle_capacity: int | None = None) -> ScenarioSpec:
         )
     if name == "train_clear_clutter":  # quadjax's extra training world: small spheres around a clear path
         return random_spec((), obstacle_capacity=cap, clutter=CLEAR_CLUTTER)
+    if name == "train_rings":  # quadjax's extra training world: an opening between a ring and its plug
+        return random_spec(((1 / 6, 5 / 6, True),), obstacle_capacity=cap, cup=RING_OPENING)
     if name == "train_clear_large":  # quadjax's extra training world: large spheres beside a clear path
         return random_spec((), obstacle_capacity=cap, clutter=CLEAR_LARGE)
     if name == "train_chicane":  # quadjax's extra training world: spheres that need alternating detours
@@ -489,6 +508,7 @@ SCENARIOS = (
     "train_clutter",
     "train_clear_clutter",
     "train_clear_large",
+    "train_rings",
     "train_chicane",
     "beginner",
     "beginner_off_path",
@@ -673,7 +693,9 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     The ``ring`` layout (``cup_ring``) puts sphere 0 at the bottom (phi = 0, radius R sin theta - 1 but at
     least r: with the 1 m safety radius it plugs the ring's hole out to the rim circle) and the others evenly
     round the rim (phi = theta, psi_i = 2 pi (i - 1) / (N - 1) + a random phase): a closed rim, as the
-    thesis's dead-end has."""
+    thesis's dead-end has. The ``annulus`` layout (``cup_annulus``) moves sphere 0 to the rim circle's centre
+    (centre + R cos theta a) and shrinks it to R sin theta - r - 2 m - w, w ~ U(``cup_opening``) (at least 0.5 m):
+    with the 1 m safety radius on both sides a passage of width w stays open between it and the ring."""
     ks = jax.random.split(key, 8)
     lo, hi = spec.cup_ranges[0::2], spec.cup_ranges[1::2]
     shell, sphere, theta, jit = lo + (hi - lo) * jax.random.uniform(ks[0], (4,))
@@ -698,9 +720,13 @@ def _place_cup(key, spec: ScenarioSpec, path: qpath.Path, centers, radii, mask):
     psi = jnp.where(ring, (i - 1.0) * 2.0 * jnp.pi / jnp.maximum(n - 1, 1).astype(jnp.float32) + phase, psi)
     sin_phi = jnp.sqrt(jnp.clip(1.0 - cos_phi * cos_phi, 0.0, 1.0))
     bottom = jnp.maximum(shell * jnp.sin(theta) - 1.0, sphere)
+    opening = jax.random.uniform(ks[6], (), minval=spec.cup_opening[0], maxval=spec.cup_opening[1])
+    plug = jnp.maximum(shell * jnp.sin(theta) - sphere - 2.0 - opening, 0.5)
+    bottom = jnp.where(spec.cup_annulus, plug, bottom)
     sphere_r = jnp.where(ring & (i == 0), bottom, sphere)
     radial = jnp.cos(psi)[:, None] * e1 + jnp.sin(psi)[:, None] * e2
     cup_c = centre + shell * (cos_phi[:, None] * axis + sin_phi[:, None] * radial)
+    cup_c = cup_c.at[0].set(jnp.where(spec.cup_annulus, centre + shell * jnp.cos(theta) * axis, cup_c[0]))
     cup_c = cup_c + jit * jax.random.uniform(ks[5], (slots, 3), minval=-1.0, maxval=1.0)
     in_cup = jnp.arange(slots) < n
     centers = centers.at[:slots].set(jnp.where(in_cup[:, None], cup_c, centers[:slots]))

@@ -519,12 +519,40 @@ def test_cup_counts_are_checked_against_the_capacity():
     (qscen.CupRange(outer_max_m=0.0), "cup outer_max_m"),
     (qscen.CupRange(layout="spiral"), "cup layout"),
     (qscen.CupRange(layout="ring", count=3), "cup count"),
+    (qscen.CupRange(layout="annulus", opening_m=(3.0, 2.0)), "cup opening_m"),
 ])
 def test_bad_cup_ranges_name_the_field(cup, message):
     with pytest.raises(ValueError, match=message):
         qscen.random_spec((), cup=cup)
     with pytest.raises(ValueError, match="one of a wall, a cup, clutter or a chicane"):
         qscen.random_spec((), cup=qscen.CupRange(), wall=(3, 4, 1.0, 2.0, 0.0))
+
+
+def test_train_rings_leave_an_opening_between_a_closed_ring_and_a_plug_on_the_path():
+    """train_rings against a NumPy check of every world: the plug (slot 0) covers the path (its centre closer to
+    the path than its radius plus the 1 m safety radius), the 9 ring spheres lie on a circle round it in one plane
+    and neighbours overlap (no way between them), and the passage between the plug's and each ring sphere's
+    surfaces, less both safety radii, is within opening_m: the one way through is the opening."""
+    cup = qscen.RING_OPENING
+    w = worlds(qscen.named_spec("train_rings"), seed=3)
+    m = active(w)
+    c, r = np.asarray(w.centers, np.float64), np.asarray(w.radii, np.float64)
+    pts = path_points(w, np.linspace(0.0, 1.0, 3001))
+    assert m[:, : cup.count].all() and not m[:, cup.count: qscen.CUP_SLOTS].any()
+    for k in range(NUM_WORLDS):
+        plug, ring, ring_r = c[k, 0], c[k, 1: cup.count], r[k, 1: cup.count]
+        assert np.linalg.norm(pts[k] - plug, axis=1).min() < r[k, 0] + 1.0
+        rho = np.linalg.norm(ring - plug, axis=1)
+        assert cup.shell_m[0] - 1e-3 <= rho.min() and rho.max() <= cup.shell_m[1] + 1e-3
+        normal = np.cross(ring[0] - plug, ring[2] - plug)
+        assert np.abs((ring - plug) @ normal / np.linalg.norm(normal)).max() < 1e-3  # one plane
+        angle = np.arctan2(*np.linalg.lstsq(np.stack([ring[0] - plug, ring[2] - plug], 1), (ring - plug).T,
+                                              rcond=None)[0][::-1])
+        order = np.argsort(angle)
+        neighbours = np.linalg.norm(ring[order] - np.roll(ring[order], 1, axis=0), axis=1)
+        assert (neighbours < ring_r[order] + np.roll(ring_r[order], 1)).all()  # the ring is closed
+        passage = rho - ring_r - r[k, 0] - 2.0
+        assert cup.opening_m[0] - 1e-3 <= passage.min() and passage.max() <= cup.opening_m[1] + 1e-3
 
 
 def test_train_clutter_spheres_are_small_separated_and_around_a_stretch_of_the_path():
