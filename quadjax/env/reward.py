@@ -42,12 +42,14 @@ class RewardParams:
     # (`quadjax.env.actions.spherical`); negative when the quadcopter backs up.
     progress_per_m: float = 0.0
     # Needless offset (not in the thesis; 0: off, and none of it compiled):
-    # r_o = -off_path_per_m * max(0, e - off_path_free_m) * clear per simulation step, e the path error and clear in
-    # [0, 1] how clear of spheres the path is over the next clear_lookahead_m (`path_clearance`; 0 within
-    # clear_margin_lo_m of the safety radius, 1 beyond clear_margin_hi_m). Uses the world's spheres (privileged):
-    # only the reward sees them, not the actor.
+    # r_o = -off_path_per_m * min(max(0, e - off_path_free_m), off_path_cap_m) * clear per simulation step, e the
+    # path error and clear in [0, 1] how clear of spheres the path is over the next clear_lookahead_m
+    # (`path_clearance`; 0 within clear_margin_lo_m of the safety radius, 1 beyond clear_margin_hi_m). Uses the
+    # world's spheres (privileged): only the reward sees them, not the actor.
     off_path_per_m: float = struct.field(pytree_node=False, default=0.0)
     off_path_free_m: float = 1.0
+    off_path_cap_m: float = 1000.0  # distance beyond the free band charged at most this far (a wide detour costs
+    # per step no more than one of this width, so the return after it need not cut the corner)
     clear_lookahead_m: float = 15.0
     clear_margin_lo_m: float = 0.5
     clear_margin_hi_m: float = 2.0
@@ -71,6 +73,7 @@ class RewardParams:
         check_range(o, "progress_per_m", self.progress_per_m, 0.0, 1000.0)
         check_range(o, "off_path_per_m", self.off_path_per_m, 0.0, 100.0)
         check_range(o, "off_path_free_m", self.off_path_free_m, 0.0, 100.0)
+        check_range(o, "off_path_cap_m", self.off_path_cap_m, 0.0, 1000.0, low_inclusive=False)
         check_range(o, "clear_lookahead_m", self.clear_lookahead_m, 0.0, 200.0)
         check_range(o, "clear_margin_lo_m", self.clear_margin_lo_m, 0.0, 100.0)
         check_range(o, "clear_margin_hi_m", self.clear_margin_hi_m, 0.0, 100.0, low_inclusive=False)
@@ -139,9 +142,10 @@ def path_clearance(path: qpath.Path, u: jax.Array, centers: jax.Array, radii: ja
 
 
 def needless_offset_penalty(path_error_m: jax.Array, clearance_m: jax.Array, params: RewardParams) -> jax.Array:
-    """r_o = -off_path_per_m * max(0, e - off_path_free_m) * clear, clear = clip((g - lo) / (hi - lo), 0, 1) of
-    the path's clearance g (`path_clearance`): distance from a path that is clear is charged linearly, distance
-    from a path that a sphere blocks is free."""
+    """r_o = -off_path_per_m * min(max(0, e - off_path_free_m), off_path_cap_m) * clear, clear = clip((g - lo) /
+    (hi - lo), 0, 1) of the path's clearance g (`path_clearance`): distance from a path that is clear is charged
+    linearly up to the cap, distance from a path that a sphere blocks is free."""
     clear = jnp.clip((clearance_m - params.clear_margin_lo_m) / (params.clear_margin_hi_m - params.clear_margin_lo_m),
                      0.0, 1.0)
-    return -params.off_path_per_m * jnp.maximum(path_error_m - params.off_path_free_m, 0.0) * clear
+    charged = jnp.clip(path_error_m - params.off_path_free_m, 0.0, params.off_path_cap_m)
+    return -params.off_path_per_m * charged * clear

@@ -259,6 +259,16 @@ def test_needless_offset_penalty_hand_computed(error, clearance, want):
     assert got == pytest.approx(want, abs=1e-6)
 
 
+@pytest.mark.parametrize("error, want", [(2.0, -0.5 * 1.7), (4.3, -0.5 * 4.0), (20.0, -0.5 * 4.0)])
+def test_needless_offset_penalty_is_capped(error, want):
+    """off_path_cap_m = 4: the charged distance beyond the 0.3 m free band stops growing at 4 m."""
+    params = qreward.RewardParams(off_path_per_m=0.5, off_path_free_m=0.3, off_path_cap_m=4.0)
+    got = float(qreward.needless_offset_penalty(jnp.float32(error), jnp.float32(10.0), params))
+    assert got == pytest.approx(want, abs=1e-5)
+    with pytest.raises(ValueError, match="off_path_cap_m"):
+        qreward.RewardParams.create(off_path_per_m=0.5, off_path_cap_m=0.0)
+
+
 def test_needless_offset_charges_distance_only_where_the_path_is_clear():
     """4 m off a straight path at rest for one agent step: the agent-step reward drops by off_path_per_m * 3 m where
     the path is clear and not at all where a sphere sits on the path ahead."""
