@@ -49,6 +49,17 @@ def test_shipped_configs_load():
     assert TrainConfig() == thesis.replace(checkpoint_every=10, eval_every=0)  # the thesis is the default
 
 
+def test_fine_tune_recipes_start_from_the_shipped_default():
+    """configs/finetune_*.yaml start from the shipped default: `init_policy_of` reads its weights (the network,
+    action kind and parameter shapes are the config's, else a ConfigError) and they are the shipped file's."""
+    shipped = ckpt.load_policy(ckpt.PACKAGED_POLICY_DIR / "default")
+    for name in ("finetune_path.yaml", "finetune_teacher.yaml"):
+        config = load_yaml(REPO / "configs" / name)
+        assert config.init_policy == "default" and config.env_overrides.action == "spherical"
+        params, _ = ckpt.init_policy_of(config, task.make_env(config).observation_space)
+        jax.tree.map(np.testing.assert_array_equal, params, shipped.params)
+
+
 def test_cli_overrides_and_coercion(tmp_path):
     args = parse_train_args([
         "--config", str(SMOKE), "--num-envs", "6", "--learning-rate", "1e-3", "--actor-hidden", "256,128",

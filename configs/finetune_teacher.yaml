@@ -1,0 +1,48 @@
+# A fine-tune of the shipped default toward the path with the planner kept as a teacher (an ablation row of
+# RESULTS.md "Fine-tuning toward the path"): from its weights and observation statistics (init_policy), PPO plus
+# distillation from the evaluation planner at a constant weight of 0.3 for 4 M agent steps (~7 min on 2 cores), with
+# the tighter needless-offset term of configs/path_tight.yaml (0.3 m free, 0.3 per metre, 25 m lookahead) and large
+# spheres beside a clear path (train_clear_large, 7 % of episodes, taken from `train`).
+# The closest to the planner (the APE goal met on 12 of 13 rows), but it follows the teacher through openings the
+# LiDAR does not resolve: wall_gap 57 %, forest 77 % (the default: 90 %, 95 %; evaluation seed 12345). Not shipped.
+seed: 2
+total_steps: 4_000_000   # agent steps after the 13 M of configs/default.yaml
+scenario: {train: 0.13, train_walls: 0.13, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.1, train_clear_clutter: 0.07, train_clear_large: 0.07, train_chicane: 0.1, beginner: 0.05, intermediate: 0.08, proficient: 0.04, expert: 0.05}
+env_overrides:
+  action: spherical
+  controller: dob
+  reward: {r_collision: -10000, progress_per_m: 50.0, off_path_per_m: 0.3, off_path_free_m: 0.3, clear_lookahead_m: 25.0}
+  perturb:
+    wind_mps: [0.0, 7.0]             # mean wind speed [m/s], random horizontal direction, drawn per episode
+    gust_mps: [0.0, 3.0]             # gusts (Ornstein-Uhlenbeck, tau 2 s): stationary sigma per axis [m/s]
+    mass_scale: [0.7, 1.3]           # true / nominal, drawn per episode (the controller keeps the nominal model)
+    inertia_scale: [0.7, 1.3]
+    drag_scale: [0.7, 1.3]
+    thrust_scale: [0.7, 1.3]
+num_envs: 64
+num_steps: 256
+num_epochs: 4
+num_minibatches: 8
+learning_rate: 1.5e-4     # 0.3 x configs/default.yaml's, annealed linearly to 0
+lr_schedule: linear
+gamma: 0.995
+gae_lambda: 0.95
+clip_eps: 0.2
+vf_coef: 0.5
+ent_coef: 0.001
+max_grad_norm: 0.5
+reward_scale: 0.01
+obs_norm: nav
+share_encoder: false
+log_std_init: -0.5
+checkpoint_every: 50
+eval_every: 100
+eval_episodes: 16
+bc_coef: 0.3              # the planner as a teacher, at a constant weight to the end
+bc_coef_final: 0.3
+bc_labels: 512
+bc_label_floor: 0.1
+bc_teacher: full
+bc_buffer: 32768
+bc_buffer_batch: 512
+init_policy: default      # the shipped default (configs/default.yaml, seed 2); other seeds: --init-policy runs/<default run>
