@@ -4,7 +4,8 @@
 #   wherever the next 25 m of the path (the LiDAR's range, not 15 m) are clear of spheres;
 # - large spheres beside a clear path (train_clear_large, 7 % of episodes, taken from `train`).
 # Closer to the path on every row (the APE goal met on 11 of 13 rows), but it rounds the wall_gap family's wall
-# closer and collides with its rim: 69 % success there (the default: 90 %; evaluation seed 12345). Not shipped.
+# closer and collides with its rim: 69 / 81 % success there (evaluation seeds 12345 / 31337; the default: 90 / 92 %;
+# 80.7 +- 7.0 % over training seeds 1-3). Not shipped.
 seed: 2
 total_steps: 4_000_000   # agent steps after the 13 M of configs/default.yaml
 scenario: {train: 0.13, train_walls: 0.13, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.1, train_clear_clutter: 0.07, train_clear_large: 0.07, train_chicane: 0.1, beginner: 0.05, intermediate: 0.08, proficient: 0.04, expert: 0.05}

@@ -4,7 +4,8 @@
 # the tighter needless-offset term of configs/path_tight.yaml (0.3 m free, 0.3 per metre, 25 m lookahead) and large
 # spheres beside a clear path (train_clear_large, 7 % of episodes, taken from `train`).
 # The closest to the planner (the APE goal met on 12 of 13 rows), but it follows the teacher through openings the
-# LiDAR does not resolve: wall_gap 57 %, forest 77 % (the default: 90 %, 95 %; evaluation seed 12345). Not shipped.
+# LiDAR does not resolve: wall_gap 57 / 43 %, forest 77 / 87 % (evaluation seeds 12345 / 31337; the default: 90 / 92 %,
+# 95 / 90 %). Not shipped.
 seed: 2
 total_steps: 4_000_000   # agent steps after the 13 M of configs/default.yaml
 scenario: {train: 0.13, train_walls: 0.13, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.1, train_clear_clutter: 0.07, train_clear_large: 0.07, train_chicane: 0.1, beginner: 0.05, intermediate: 0.08, proficient: 0.04, expert: 0.05}
