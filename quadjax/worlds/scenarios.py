@@ -126,8 +126,8 @@ CLUTTER = ClutterRange(count=10)
 CLEAR_CLUTTER = ClutterRange(count=10, radius_m=(0.6, 3.0), half_length_m=20.0, tube_m=12.0, gap_m=2.5,
                              path_clear_m=1.5)
 #: The ``train_clear_large`` cluster: 4 large spheres, r 6-30 m, over 80 m of path, their surfaces at least 2 m and
-#: their centres at most 40 m from it: large curved surfaces beside a clear path, which the LiDAR sees for long stretches
-#: (the helix winds 10 m outside a sphere of radius 100 m); no detour is needed.
+#: their centres at most 40 m from it: large curved surfaces beside a clear path, which the LiDAR sees for long
+#: stretches (the helix winds 10 m outside a sphere of radius 100 m); no detour is needed.
 CLEAR_LARGE = ClutterRange(count=4, radius_m=(6.0, 30.0), half_length_m=40.0, tube_m=40.0, gap_m=3.0,
                            path_clear_m=2.0)
 NO_CHICANE = ChicaneRange()
