@@ -532,12 +532,14 @@ def default_capacity(name: str) -> int:
 
 def world_from_dict(data: Mapping[str, Any], name: str = "custom scenario", **kwargs: Any) -> ScenarioSpec:
     """Custom world from ``{"waypoints": [[x,y,z],...], "obstacles": [{"center": [x,y,z], "radius": r}],
-    "start_noise_m": 5}`` (obstacles and start_noise_m optional)."""
+    "start_noise_m": 5, "time_limit_scale": 3.5}`` (all but waypoints optional; ``time_limit_scale`` multiplies the
+    environment's t_max for this world, in (0, 100], default 1: a long world needs longer, as the helix does)."""
     if not isinstance(data, Mapping):
         raise ValueError(f"{name}: expected a mapping with a 'waypoints' key, got {type(data).__name__}")
-    unknown = set(data) - {"waypoints", "obstacles", "start_noise_m", "name"}
+    unknown = set(data) - {"waypoints", "obstacles", "start_noise_m", "time_limit_scale", "name"}
     if unknown:
-        raise ValueError(f"{name}: unknown keys {sorted(unknown)}; allowed: waypoints, obstacles, start_noise_m")
+        raise ValueError(f"{name}: unknown keys {sorted(unknown)}; allowed: waypoints, obstacles, start_noise_m, "
+                         "time_limit_scale")
     if "waypoints" not in data:
         raise ValueError(f"{name}: missing key 'waypoints'")
     obstacles = data.get("obstacles", []) or []
@@ -557,7 +559,10 @@ def world_from_dict(data: Mapping[str, Any], name: str = "custom scenario", **kw
         noise = float(data.get("start_noise_m", 0.0))
     except (TypeError, ValueError):
         raise ValueError(f"{name}: start_noise_m = {data['start_noise_m']!r} must be a number") from None
-    return fixed_spec(wp, c, r, noise, name=name, **kwargs)
+    scale = data.get("time_limit_scale", 1.0)
+    if isinstance(scale, bool) or not isinstance(scale, int | float) or not (math.isfinite(scale) and 0 < scale <= 100):
+        raise ValueError(f"{name}: time_limit_scale = {scale!r} must be a number in (0, 100]")
+    return fixed_spec(wp, c, r, noise, name=name, time_limit_scale=float(scale), **kwargs)
 
 
 def load_world_file(file: str | FsPath, **kwargs: Any) -> ScenarioSpec:

@@ -276,6 +276,9 @@ def test_custom_world_minimal_dict_defaults():
     assert spec.obstacle_capacity == qscen.OBSTACLE_CAPACITY
     many = {"waypoints": CUSTOM["waypoints"], "obstacles": [{"center": [i, 50, 0], "radius": 1} for i in range(11)]}
     assert qscen.world_from_dict(many).obstacle_capacity == qscen.LARGE_OBSTACLE_CAPACITY
+    assert float(spec.time_limit_scale) == 1.0
+    long = qscen.world_from_dict({"waypoints": CUSTOM["waypoints"], "time_limit_scale": 3.5})
+    assert float(long.time_limit_scale) == 3.5  # as the helix's (named_spec("helix"))
 
 
 def test_custom_world_file_runs_in_the_env(tmp_path):
@@ -304,6 +307,8 @@ BAD_WORLDS = [
     ({"waypoints": [["a", 0, 0], [1, 0, 0], [2, 0, 0]]}, "must be numbers"),
     ({"waypoints": CUSTOM["waypoints"], "start_noise_m": -2}, "start_noise_m"),
     ({"waypoints": CUSTOM["waypoints"], "start_noise_m": "lots"}, "start_noise_m = 'lots' must be a number"),
+    ({"waypoints": CUSTOM["waypoints"], "time_limit_scale": 0}, r"time_limit_scale = 0 must be a number in \(0, 100\]"),
+    ({"waypoints": CUSTOM["waypoints"], "time_limit_scale": "long"}, "time_limit_scale = 'long'"),
 ]
 
 
