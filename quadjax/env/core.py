@@ -335,7 +335,7 @@ class SubstepConstants:
             time_limit=jnp.round(world.time_limit_scale * params.max_sim_steps).astype(jnp.int32),
             path_clearance=None if not params.reward.off_path_per_m else qreward.path_clearance(
                 world.path, state.u_path, world.centers, world.radii, world.mask, params.safety_radius_m,
-                params.reward.clear_lookahead_m),
+                params.reward.clear_lookahead_m, state.quad[0:3] if params.reward.clear_way_back else None),
         )
 
 

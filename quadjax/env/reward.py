@@ -51,6 +51,10 @@ class RewardParams:
     off_path_cap_m: float = 1000.0  # distance beyond the free band charged at most this far (a wide detour costs
     # per step no more than one of this width, so the return after it need not cut the corner)
     clear_lookahead_m: float = 15.0
+    # the way back counts too: clear also requires the straight segment from the quadcopter to its closest path
+    # point to be clear of spheres (a detour round a wall is then free until the wall no longer stands between
+    # the quadcopter and the path). Static: False compiles none of it.
+    clear_way_back: bool = struct.field(pytree_node=False, default=False)
     clear_margin_lo_m: float = 0.5
     clear_margin_hi_m: float = 2.0
 
@@ -131,12 +135,18 @@ CLEARANCE_SAMPLES = 6
 
 
 def path_clearance(path: qpath.Path, u: jax.Array, centers: jax.Array, radii: jax.Array, mask: jax.Array,
-                   safety_m: jax.Array | float, lookahead_m: jax.Array | float) -> jax.Array:
+                   safety_m: jax.Array | float, lookahead_m: jax.Array | float,
+                   position: jax.Array | None = None) -> jax.Array:
     """Smallest free distance min_j min_k (|q_j - c_k| - r_k) - safety over the path points q_j at arc lengths
     u + j lookahead / (CLEARANCE_SAMPLES - 1), j = 0..CLEARANCE_SAMPLES - 1 (clipped to the path's end), and
-    the active spheres k; a large number when no sphere is active."""
+    the active spheres k; a large number when no sphere is active. With ``position`` (the quadcopter's), the
+    points p + i (q_0 - p) / (CLEARANCE_SAMPLES - 1) of the straight way back to the path count too
+    (`RewardParams.clear_way_back`)."""
     s = jnp.minimum(u + jnp.linspace(0.0, 1.0, CLEARANCE_SAMPLES) * lookahead_m, path.length)
     points = jax.vmap(lambda si: qpath.evaluate(path, si)[0])(s)  # (J, 3)
+    if position is not None:
+        t = jnp.linspace(0.0, 1.0, CLEARANCE_SAMPLES)[:-1, None]  # the last point is q_0 itself
+        points = jnp.concatenate([points, position[None, :] + t * (points[0] - position)[None, :]])
     gaps = vec3.norm(points[:, None, :] - centers[None, :, :]) - radii[None, :] - safety_m  # (J, K)
     return jnp.min(jnp.where(mask[None, :], gaps, 1e6))
 

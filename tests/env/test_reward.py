@@ -286,6 +286,41 @@ def test_needless_offset_charges_distance_only_where_the_path_is_clear():
         assert float(reward) == pytest.approx(base + extra, abs=5e-3)
 
 
+def np_way_back_clearance(position, u: float, centers, radii, safety: float, lookahead: float,
+                          samples: int = 6) -> float:
+    """The straight path's clearance (`np_clearance`) and that of the points p + i (q0 - p) / (samples - 1),
+    i = 0..samples - 2, of the segment from the quadcopter p to its closest path point q0 = (u, 0, 0)."""
+    p, q0 = np.asarray(position, float), np.array([u, 0.0, 0.0])
+    q = p[None] + np.linspace(0.0, 1.0, samples)[:-1, None] * (q0 - p)[None]
+    c, r = np.asarray(centers, float), np.asarray(radii, float)
+    way_back = float((np.linalg.norm(q[:, None] - c[None], axis=-1) - r[None] - safety).min())
+    return min(way_back, np_clearance(u, centers, radii, safety, lookahead, samples))
+
+
+@pytest.mark.parametrize("position, u", [([10.0, 8.0, 0.0], 10.0), ([3.0, -6.0, 4.0], 3.0), ([30.0, 2.0, 0.0], 30.0)])
+def test_way_back_clearance_matches_a_numpy_transcription(position, u):
+    centers, radii = [[10.0, 5.0, 0.0], [20.0, 3.0, 0.0], [3.0, -4.0, 3.0]], [1.0, 2.0, 0.5]
+    params = custom_params(STRAIGHT, centers, radii)
+    world = reset(key(10), params)[1].world
+    got = float(qreward.path_clearance(world.path, jnp.float32(u), world.centers, world.radii, world.mask, 1.0, 15.0,
+                                       jnp.asarray(position, jnp.float32)))
+    assert got == pytest.approx(np_way_back_clearance(position, u, centers, radii, 1.0, 15.0), abs=1e-3)
+
+
+def test_needless_offset_with_the_way_back_is_free_behind_a_sphere():
+    """8 m off a straight path with a sphere between the quadcopter and the path (the path itself clear): charged
+    off_path_per_m * 7 m per simulation step without clear_way_back, nothing with it."""
+    step_charged = jax.jit(ENV.step)
+    want = np_step_reward(8.0, np.zeros((15, 15)), False)
+    for way_back, extra in ((False, -0.2 * 7.0), (True, 0.0)):
+        params = custom_params(STRAIGHT, [[0.0, 5.0, 0.0]], [1.0],
+                               reward={"off_path_per_m": 0.2, "clear_way_back": way_back})
+        _, state = reset(key(11), params)
+        state = _at(state, [0.0, 8.0, 0.0], 0.0)
+        _, _, reward, *_ = step_charged(key(12), state, ZERO, params)
+        assert float(reward) == pytest.approx(want + extra, abs=5e-3)
+
+
 def test_needless_offset_is_off_by_default_and_its_margins_are_checked():
     assert qreward.RewardParams().off_path_per_m == 0.0
     with pytest.raises(ValueError, match="clear_margin_hi_m"):
