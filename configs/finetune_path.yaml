@@ -1,13 +1,14 @@
-# A fine-tune of the shipped default toward the path (an ablation row of RESULTS.md "Fine-tuning toward the path"):
+# A fine-tune of `spherical_wind` toward the path (an ablation row of RESULTS.md "Fine-tuning toward the path"):
 # from its weights and observation statistics (init_policy), PPO alone for 4 M agent steps (~5 min on 2 cores) with
 # - a strong needless-offset term: distance from the path beyond 0.3 m (not 1 m) charged at 1.0 per metre (not 0.2)
 #   wherever the next 25 m of the path (the LiDAR's range, not 15 m) are clear of spheres;
 # - large spheres beside a clear path (train_clear_large, 7 % of episodes, taken from `train`).
 # Closer to the path on every row (the APE goal met on 11 of 13 rows), but it rounds the wall_gap family's wall
-# closer and collides with its rim: 69 / 81 % success there (evaluation seeds 12345 / 31337; the default: 90 / 92 %;
-# 80.7 +- 7.0 % over training seeds 1-3). Not shipped.
+# closer and collides with its rim: 69 / 81 % success there (evaluation seeds 12345 / 31337; spherical_wind: 90 / 92 %;
+# 80.7 +- 7.0 % over training seeds 1-3). configs/default.yaml adds five times the collision
+# penalty, LiDAR dropout and twice the steps.
 seed: 2
-total_steps: 4_000_000   # agent steps after the 13 M of configs/default.yaml
+total_steps: 4_000_000   # agent steps after the 13 M of configs/spherical_wind.yaml
 scenario: {train: 0.13, train_walls: 0.13, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.1, train_clear_clutter: 0.07, train_clear_large: 0.07, train_chicane: 0.1, beginner: 0.05, intermediate: 0.08, proficient: 0.04, expert: 0.05}
 env_overrides:
   action: spherical
@@ -24,7 +25,7 @@ num_envs: 64
 num_steps: 256
 num_epochs: 4
 num_minibatches: 8
-learning_rate: 1.5e-4     # 0.3 x configs/default.yaml's, annealed linearly to 0
+learning_rate: 1.5e-4     # 0.3 x configs/spherical_wind.yaml's, annealed linearly to 0
 lr_schedule: linear
 gamma: 0.995
 gae_lambda: 0.95
@@ -40,4 +41,4 @@ checkpoint_every: 50
 eval_every: 100
 eval_episodes: 16
 bc_coef: 0.0
-init_policy: default      # the shipped default (configs/default.yaml, seed 2); other seeds: --init-policy runs/<default run>
+init_policy: spherical_wind   # configs/spherical_wind.yaml, seed 2; other seeds: --init-policy runs/<its run>

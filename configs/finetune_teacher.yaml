@@ -1,13 +1,13 @@
-# A fine-tune of the shipped default toward the path with the planner kept as a teacher (an ablation row of
+# A fine-tune of `spherical_wind` toward the path with the planner kept as a teacher (an ablation row of
 # RESULTS.md "Fine-tuning toward the path"): from its weights and observation statistics (init_policy), PPO plus
 # distillation from the evaluation planner at a constant weight of 0.3 for 4 M agent steps (~7 min on 2 cores), with
 # the tighter needless-offset term of configs/path_tight.yaml (0.3 m free, 0.3 per metre, 25 m lookahead) and large
 # spheres beside a clear path (train_clear_large, 7 % of episodes, taken from `train`).
 # The closest to the planner (the APE goal met on 12 of 13 rows), but it follows the teacher through openings the
-# LiDAR does not resolve: wall_gap 57 / 43 %, forest 77 / 87 % (evaluation seeds 12345 / 31337; the default: 90 / 92 %,
+# LiDAR does not resolve: wall_gap 57 / 43 %, forest 77 / 87 % (evaluation seeds 12345 / 31337; spherical_wind: 90 / 92 %,
 # 95 / 90 %). Not shipped.
 seed: 2
-total_steps: 4_000_000   # agent steps after the 13 M of configs/default.yaml
+total_steps: 4_000_000   # agent steps after the 13 M of configs/spherical_wind.yaml
 scenario: {train: 0.13, train_walls: 0.13, train_cups: 0.08, train_deep_cups: 0.1, train_clutter: 0.1, train_clear_clutter: 0.07, train_clear_large: 0.07, train_chicane: 0.1, beginner: 0.05, intermediate: 0.08, proficient: 0.04, expert: 0.05}
 env_overrides:
   action: spherical
@@ -24,7 +24,7 @@ num_envs: 64
 num_steps: 256
 num_epochs: 4
 num_minibatches: 8
-learning_rate: 1.5e-4     # 0.3 x configs/default.yaml's, annealed linearly to 0
+learning_rate: 1.5e-4     # 0.3 x configs/spherical_wind.yaml's, annealed linearly to 0
 lr_schedule: linear
 gamma: 0.995
 gae_lambda: 0.95
@@ -46,4 +46,4 @@ bc_label_floor: 0.1
 bc_teacher: full
 bc_buffer: 32768
 bc_buffer_batch: 512
-init_policy: default      # the shipped default (configs/default.yaml, seed 2); other seeds: --init-policy runs/<default run>
+init_policy: spherical_wind   # configs/spherical_wind.yaml, seed 2; other seeds: --init-policy runs/<its run>

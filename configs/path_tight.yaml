@@ -1,4 +1,4 @@
-# configs/default.yaml with a tighter needless-offset term: distance from the path is charged beyond 0.3 m (not 1 m),
+# configs/spherical_wind.yaml with a tighter needless-offset term: distance from the path is charged beyond 0.3 m (not 1 m),
 # at 0.3 per metre (not 0.2), wherever the next 25 m of the path (the LiDAR's range, not 15 m) are clear of spheres.
 # Ablation row of RESULTS.md "Training recipes" (training seed 1): closer to the path on every row, fewer successes in
 # the wall_gap and forest families.

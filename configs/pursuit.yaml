@@ -1,4 +1,4 @@
-# configs/default.yaml in the pursuit waypoint action (`action: pursuit`, quadjax.env.actions.pursuit: the spherical
+# configs/spherical_wind.yaml in the pursuit waypoint action (`action: pursuit`, quadjax.env.actions.pursuit: the spherical
 # waypoint with its angles measured from the line of sight to the path's lookahead point, so a zero action steers
 # back onto the path); everything else, the teacher's labels included (the planner's plan as a pursuit action), the
 # same. Ablation row of RESULTS.md "Path adherence": no closer to the path than the spherical action, and fewer

@@ -1,5 +1,5 @@
 # The recipe of the policy shipped in quadjax/policies/spherical (`--policy spherical`, training seed 1; the
-# default before configs/default.yaml added the wind controller, wind and the needless-offset reward; RESULTS.md
+# default before configs/spherical_wind.yaml added the wind controller, wind and the needless-offset reward; RESULTS.md
 # "The shipped spherical policy"). The thesis's controller flies it.
 #
 # The spherical waypoint action (thesis section 5.2: a 3-D waypoint around the quadcopter) with a progress

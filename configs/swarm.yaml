@@ -9,7 +9,7 @@
 # Worlds per scenario, fixed for the run: 8 swap, 4 crossing, 4 swap-spheres (the suite's swap-8, crossing-8 and
 # swap-8-spheres at their default geometry; the formation turned at random each episode), each agent with the
 # disturbance-observer controller, as `evaluate.py --suite swarm` flies them.
-# No teacher: the run starts from the shipped single-agent policy (init_policy: its weights and observation
+# No teacher: the run starts from the single-agent `spherical_wind` policy (init_policy: its weights and observation
 # statistics; the network fields below are its own) and fine-tunes it with PPO alone, at a tenth of its learning
 # rate, in its reward without the needless-offset term (in still air).
 # The policy shipped as `--policy swarm` (quadjax/policies/swarm) is this run (seed 0); RESULTS.md "Swarm".
@@ -19,8 +19,8 @@ seed: 0
 total_steps: 16_777_216   # agent steps: 512 updates of 128 envs x 256 steps
 scenario: {swap: 2, crossing: 1, swap-spheres: 1}
 swarm: {num_agents: 8}    # any quadjax.swarm.make option too (radius_m, agent_bubble_m, ...)
-init_policy: default      # quadjax/policies/default: the shipped single-agent policy
-env_overrides:            # the shipped policy's action and controller (a swarm's default) and its reward
+init_policy: spherical_wind   # quadjax/policies/spherical_wind: the earlier single-agent default
+env_overrides:            # spherical_wind's action and controller (a swarm's default) and its reward
   action: spherical
   controller: dob
   reward: {r_collision: -10000, progress_per_m: 50.0}

@@ -1,9 +1,11 @@
-"""Outcomes of a few fixed episodes, the reference of tests/evaluation/test_regression.py.
+r"""Outcomes of a few fixed episodes, the reference of tests/evaluation/test_regression.py.
 
     python scripts/regression_episodes.py > tests/data/regression_episodes.json
-    XLA_FLAGS=--xla_backend_optimization_level=0 python scripts/regression_episodes.py   # as the suite compiles
+    XLA_FLAGS="--xla_backend_optimization_level=0 --xla_cpu_use_fusion_emitters=false" \
+        python scripts/regression_episodes.py
 
-The recorded ``shipped_expert`` case comes from the second form (the suite's LLVM -O0), the others from the first.
+The second form compiles as the suite does (tests/conftest.py). The recorded ``shipped_expert`` case comes from it, the
+others from the first.
 
 Rerun (and commit the file) only when a change is *meant* to change results -- a new shipped policy, a
 fidelity fix -- and say so in the commit; a refactor must leave the file as it is.

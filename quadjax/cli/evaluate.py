@@ -93,9 +93,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--policy",
         default=None,
         help="RUN_DIR, checkpoint file, 'zero'/'controller' (the controller alone), 'reactive' (LiDAR heuristic), "
-        "'planner' (privileged upper bound), the shipped 'spherical' (the earlier default), 'offset' (the "
-        "thesis's waypoint-offset action) or 'swarm' (fine-tuned on swarms); default: the shipped default policy "
-        "('default'), with --suite swarm the shipped 'swarm'",
+        "'planner' (privileged upper bound), the shipped 'spherical_wind' (the earlier default, the start of "
+        "the default's fine-tune), 'spherical' (trained in still air), 'offset' (the thesis's waypoint-offset "
+        "action) or 'swarm' (fine-tuned on swarms); default: the shipped default policy ('default'), with "
+        "--suite swarm the shipped 'swarm'",
     )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--novel-worlds", type=int, default=100,

@@ -55,8 +55,8 @@ class ExportError(ValueError):
 
 def actor_weights(source: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """``(arrays, meta)`` of the deterministic actor of ``source`` (a run directory, checkpoint or policy
-    file, or the name of a shipped policy: ``default``, ``spherical``, ``offset``, ``swarm``), in the layout
-    `quadjax.export.numpy_policy` reads."""
+    file, or the name of a shipped policy: ``default``, ``spherical_wind``, ``spherical``, ``offset``, ``swarm``),
+    in the layout `quadjax.export.numpy_policy` reads."""
     from quadjax.policies import shipped_policy_path
     from quadjax.training.checkpoint import load_policy
     from quadjax.training.task import make_env
@@ -319,7 +319,7 @@ def fly_host_policy(env, act, key, num_episodes: int, params=None, max_steps: in
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m quadjax.export", description=__doc__.splitlines()[0])
     p.add_argument("policy", help="run directory, checkpoint or policy file, or a shipped policy: 'default', "
-                   "'spherical', 'offset', 'swarm'")
+                   "'spherical_wind', 'spherical', 'offset', 'swarm'")
     p.add_argument("--format", choices=FORMATS, default="onnx")
     p.add_argument("--out", required=True, help="onnx: the .onnx file; numpy: a directory")
     a = p.parse_args(argv)

@@ -13,14 +13,18 @@ from quadjax.evaluation.episodes import zero_policy
 
 PACKAGE_POLICY_DIR = Path(__file__).resolve().parent
 #: The shipped default (``--policy default`` or none): the spherical waypoint action flown by the disturbance-observer
-#: controller, trained in wind and under model error with the needless-offset reward (`configs/default.yaml`, seed 2).
+#: controller; `spherical_wind` fine-tuned toward the path with a strong needless-offset term, five times the
+#: collision penalty and LiDAR dropout, in wind and under model error (`configs/default.yaml`, seed 2).
 DEFAULT_POLICY = PACKAGE_POLICY_DIR / "default"
-#: Other policies shipped in the package, by ``--policy`` name: "spherical", the earlier default (the same action
-#: flown by the thesis's controller, trained in still air, `configs/spherical_dagger.yaml`, seed 1); "offset", in
-#: the thesis's waypoint-offset action (`configs/offset_dagger.yaml`, seed 2); "swarm", the default fine-tuned on
-#: every agent of swarms of 8 (`configs/swarm.yaml`, seed 0; what `evaluate.py --suite swarm` flies by default).
-#: Their results: RESULTS.md.
-PACKAGED_POLICIES = {"spherical": PACKAGE_POLICY_DIR / "spherical", "offset": PACKAGE_POLICY_DIR / "offset",
+#: Other policies shipped in the package, by ``--policy`` name: "spherical_wind", the earlier default (the same action
+#: and controller, trained from scratch in wind and under model error with a weaker needless-offset term,
+#: `configs/spherical_wind.yaml`, seed 2; the start of the default's fine-tune); "spherical", the default before it
+#: (the same action flown by the thesis's controller, trained in still air, `configs/spherical_dagger.yaml`, seed 1);
+#: "offset", in the thesis's waypoint-offset action (`configs/offset_dagger.yaml`, seed 2); "swarm",
+#: `spherical_wind` fine-tuned on every agent of swarms of 8 (`configs/swarm.yaml`, seed 0; what
+#: `evaluate.py --suite swarm` flies by default). Their results: RESULTS.md.
+PACKAGED_POLICIES = {"spherical_wind": PACKAGE_POLICY_DIR / "spherical_wind",
+                     "spherical": PACKAGE_POLICY_DIR / "spherical", "offset": PACKAGE_POLICY_DIR / "offset",
                      "swarm": PACKAGE_POLICY_DIR / "swarm"}
 
 # Thesis Table 4.1 (controller), 4.2 (standard) and 4.3 (unseen); rates as fractions, None = not reported.

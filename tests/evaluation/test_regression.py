@@ -28,11 +28,14 @@ def test_fixed_episodes_reproduce_the_recorded_outcomes():
     # ~28,000 simulation steps that moves a return by up to 3.4e-4 (relative) and an episode's length by one
     # step, on the unchanged commit as well. The outcomes must match exactly, the rest to 1e-3, and to 2e-2 for the
     # shipped default (trained in wind, it turns more sharply: its episodes under LLVM -O0 and -O2 differ by up to
-    # 0.5 % in APE): a change that alters behaviour moves them far more.
+    # 0.5 % in APE): a change that alters behaviour moves them far more. For the shipped default the tolerance is
+    # also relative to the largest value of the row: its reward's penalties nearly cancel in some episodes (a return
+    # of -5 beside others of -300).
     for case, rows in expected.items():
         for key, values in rows.items():
             if key in ("success", "collision"):  # discrete outcomes: exactly
                 np.testing.assert_array_equal(got[case][key], values, err_msg=f"{case} {key}")
             else:  # float32 rounding between differently compiled programs and CPUs
-                np.testing.assert_allclose(got[case][key], values, rtol=RTOL.get(case, 1e-3), atol=1e-5,
-                                           err_msg=f"{case} {key}")
+                rtol = RTOL.get(case, 1e-3)
+                atol = rtol * float(np.max(np.abs(values))) if case in RTOL else 1e-5
+                np.testing.assert_allclose(got[case][key], values, rtol=rtol, atol=atol, err_msg=f"{case} {key}")

@@ -12,7 +12,7 @@ from quadjax.swarm.batched import make_batched, world_counts
 from quadjax.training import checkpoint, losses, normalization, ppo, task
 from quadjax.training.config import ConfigError, load_yaml
 
-SHIPPED = checkpoint.PACKAGED_POLICY_DIR / "default"
+SHIPPED = checkpoint.PACKAGED_POLICY_DIR / "spherical_wind"  # configs/swarm.yaml's init_policy
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -169,9 +169,9 @@ def test_swarm_config_errors_name_the_field(changes, match):
 
 
 @pytest.mark.parametrize("changes, match", [
-    (dict(share_encoder=True), "init_policy = 'default': its network differs in share_encoder"),
-    (dict(actor_hidden=[64, 64]), "init_policy = 'default': its network differs in actor_hidden"),
-    (dict(env_overrides={"action": "offset"}), "init_policy = 'default': the policy flies action 'spherical'"),
+    (dict(share_encoder=True), "init_policy = 'spherical_wind': its network differs in share_encoder"),
+    (dict(actor_hidden=[64, 64]), "init_policy = 'spherical_wind': its network differs in actor_hidden"),
+    (dict(env_overrides={"action": "offset"}), "init_policy = 'spherical_wind': the policy flies action 'spherical'"),
     (dict(init_policy="no-such-policy"), "init_policy = 'no-such-policy': no such policy file"),
 ])
 def test_init_policy_of_another_network_is_a_config_error(changes, match):

@@ -49,13 +49,14 @@ def test_shipped_configs_load():
     assert TrainConfig() == thesis.replace(checkpoint_every=10, eval_every=0)  # the thesis is the default
 
 
-def test_fine_tune_recipes_start_from_the_shipped_default():
-    """configs/finetune_*.yaml start from the shipped default: `init_policy_of` reads its weights (the network,
-    action kind and parameter shapes are the config's, else a ConfigError) and they are the shipped file's."""
-    shipped = ckpt.load_policy(ckpt.PACKAGED_POLICY_DIR / "default")
-    for name in ("finetune_path.yaml", "finetune_teacher.yaml"):
+def test_fine_tune_recipes_start_from_spherical_wind():
+    """configs/default.yaml and configs/finetune_*.yaml start from the shipped `spherical_wind`: `init_policy_of`
+    reads its weights (the network, action kind and parameter shapes are the config's, else a ConfigError) and they
+    are the shipped file's."""
+    shipped = ckpt.load_policy(ckpt.PACKAGED_POLICY_DIR / "spherical_wind")
+    for name in ("default.yaml", "finetune_path.yaml", "finetune_teacher.yaml"):
         config = load_yaml(REPO / "configs" / name)
-        assert config.init_policy == "default" and config.env_overrides.action == "spherical"
+        assert config.init_policy == "spherical_wind" and config.env_overrides.action == "spherical"
         params, _ = ckpt.init_policy_of(config, task.make_env(config).observation_space)
         jax.tree.map(np.testing.assert_array_equal, params, shipped.params)
 
@@ -362,13 +363,17 @@ def test_training_library_calls_every_callback(tmp_path):
 
 def test_default_config_is_the_recipe_of_the_shipped_policy():
     """`python train.py` trains what is shipped: configs/default.yaml equals the shipped run's config (up to the
-    fields that do not change the computation), and its teacher preset exists in the planner."""
+    fields that do not change the computation), configs/spherical_wind.yaml the run of `spherical_wind` (the policy
+    it fine-tunes), and every recipe's teacher preset exists in the planner."""
     from quadjax.agents.planner import DEFAULT, TEACHERS
 
-    shipped = load_yaml(REPO / "quadjax" / "policies" / "default" / "config.yaml")
+    for policy, recipe in (("default", "default.yaml"), ("spherical_wind", "spherical_wind.yaml")):
+        shipped = load_yaml(REPO / "quadjax" / "policies" / policy / "config.yaml")
+        config = load_yaml(REPO / "configs" / recipe)
+        same = {f: getattr(shipped, f) for f in ("checkpoint_every", "eval_every", "eval_episodes",
+                                                 "updates_per_chunk")}
+        assert config.replace(**same) == shipped, recipe
     default = load_yaml(REPO / "configs" / "default.yaml")
-    same = {f: getattr(shipped, f) for f in ("checkpoint_every", "eval_every", "eval_episodes", "updates_per_chunk")}
-    assert default.replace(**same) == shipped
     assert set(TEACHERS) == {"local", "full", "quadrant"}
     assert default.bc_teacher in TEACHERS
     assert TEACHERS["full"] == DEFAULT  # the evaluation planner

@@ -47,7 +47,7 @@ actor_hidden: [128, 64, 32]
 critic_hidden: [128, 64, 32]
 activation: tanh
 log_std_init: -0.5
-init_policy: default
+init_policy: spherical_wind
 updates_per_chunk: 1
 checkpoint_every: 32
 eval_every: 64
