@@ -1,5 +1,5 @@
 # What `python train.py` runs with no arguments: the recipe of the policy shipped in quadjax/policies/default
-# (seed 2; RESULTS.md "The shipped default policy"; ~12 min on 2 CPU cores).
+# (seed 2; RESULTS.md "The shipped default policy"; 7-8 min on 2 CPU cores).
 #
 # A fine-tune of `spherical_wind` (quadjax/policies/spherical_wind, configs/spherical_wind.yaml: the spherical
 # waypoint action flown by the disturbance-observer controller, trained in wind and under model error) toward the
